@@ -1,0 +1,264 @@
+"""Benchmark the analytic screw IK (Section 2) against EAIK and Pinocchio's numerical CLIK, side by side.
+
+On the same seeded poses (FK of uniform random configurations of one arm), in one run:
+  * the batched analytic IK (``Arm.ik_batch``, numpy over the batch, 8 branch slots),
+  * the single-pose analytic IK (``Arm.ik``, one call per pose),
+  * EAIK (PyPI ``eaik``, C++ analytic IK by sub-problem decomposition), built from the same screw axes
+    (H = axis directions, P = offsets between points on consecutive axes), batched on 1 and 2 threads,
+  * Pinocchio's damped least-squares CLIK as in Pinocchio's documentation (random start, eps 1e-4,
+    1000 iterations, DT 0.1, damping 1e-12) on a subset, with its success rate.
+Prints poses per second, solutions found, worst pose error (checked with Pinocchio FK), ratios, and whether
+the floors hold: batched analytic at least as fast per pose as EAIK, the same solution sets as EAIK, and at
+least 1,000x faster per pose than CLIK. Timings are best-of-``--repeat`` wall times on this machine.
+
+    python scripts/bench_ik.py                      # arm 1, 10,000 poses
+    python scripts/bench_ik.py --arm arm2 -n 100000 --clik-samples 100 --out results/bench_ik
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from taccs.kinematics.ik import angle_distance, wrap_angle
+from taccs.kinematics.robot import FRAME2, FRAME3, Arm, Robot, load_robot
+
+SET_TOL = 1e-6  # rad: two solutions are the same if every joint agrees to this (EAIK's own precision)
+
+
+def _best_time(fn, repeat: int) -> tuple[float, object]:
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def eaik_robot(arm: Arm):
+    """EAIK robot from the arm's screw axes: H = directions, P = offsets between points on successive axes."""
+    from eaik.IK_HP import HPRobot
+
+    H = arm.screws[:, :3]
+    on_axis = np.cross(H, arm.screws[:, 3:])
+    prev = np.zeros(3)
+    P = []
+    for w, p in zip(H, on_axis, strict=True):
+        x = p + ((prev - p) @ w) * w  # point of the axis closest to the previous one
+        P.append(x - prev)
+        prev = x
+    P.append(arm.home[:3, 3] - prev)
+    if not np.allclose(arm.home[:3, :3], np.eye(3)):
+        raise ValueError("EAIK's HPRobot assumes the end frame has the base orientation at home")
+    return HPRobot(H, np.array(P))
+
+
+class ArmPinocchio:
+    """Pinocchio model of one arm (the other arm locked at 0) and the pose of its base frame in the world."""
+
+    def __init__(self, robot: Robot, name: str) -> None:
+        other = robot.arm2 if name == "arm1" else robot.arm1
+        lock = [robot.model.getJointId(j) for j in other.joint_names]
+        q_full = pin.neutral(robot.model)
+        self.model = pin.buildReducedModel(robot.model, lock, q_full)
+        self.data = self.model.createData()
+        self.q_index = [
+            self.model.joints[self.model.getJointId(j)].idx_q for j in getattr(robot, name).joint_names
+        ]
+        self.frame = self.model.getFrameId(FRAME2 if name == "arm1" else FRAME3)
+        base = self.model.getFrameId("base" if name == "arm1" else FRAME2)
+        pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
+        self.oM_base = self.data.oMf[base].copy()
+
+    def _q(self, q6: np.ndarray) -> np.ndarray:
+        q = pin.neutral(self.model)
+        q[self.q_index] = q6
+        return q
+
+    def fk(self, q6: np.ndarray) -> np.ndarray:
+        """End-frame poses in the arm's base frame, (N, 6) -> (N, 4, 4)."""
+        out = np.empty((len(q6), 4, 4))
+        for i, q in enumerate(q6):
+            pin.framesForwardKinematics(self.model, self.data, self._q(q))
+            out[i] = self.oM_base.actInv(self.data.oMf[self.frame]).homogeneous
+        return out
+
+    def clik(self, T: np.ndarray, q0: np.ndarray, eps: float, it_max: int, dt: float, damp: float):
+        """Damped least-squares CLIK of Pinocchio's documentation, on the frame instead of the joint."""
+        model, data, fid = self.model, self.data, self.frame
+        oMdes = self.oM_base * pin.SE3(T)
+        q = self._q(q0)
+        for _ in range(it_max):
+            pin.forwardKinematics(model, data, q)
+            pin.updateFramePlacement(model, data, fid)
+            iMd = data.oMf[fid].actInv(oMdes)
+            err = pin.log(iMd).vector
+            if np.linalg.norm(err) < eps:
+                return q[self.q_index], True
+            J = pin.computeFrameJacobian(model, data, q, fid)  # LOCAL frame
+            J = -pin.Jlog6(iMd.inverse()) @ J
+            v = -J.T @ np.linalg.solve(J @ J.T + damp * np.eye(6), err)
+            q = pin.integrate(model, q, v * dt)
+        return q[self.q_index], False
+
+
+def pose_errors(Ta: np.ndarray, Tb: np.ndarray) -> tuple[float, float]:
+    """Worst position [m] and rotation [rad] error over a batch (rotation by 2 asin(|dR|_F / 2 sqrt 2))."""
+    if len(Ta) == 0:
+        return 0.0, 0.0
+    dp = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
+    fro = np.linalg.norm((Ta[:, :3, :3] - Tb[:, :3, :3]).reshape(len(Ta), 9), axis=1)
+    return float(dp.max()), float((2.0 * np.arcsin(np.clip(fro / (2.0 * np.sqrt(2.0)), 0.0, 1.0))).max())
+
+
+def same_set(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[bool, float]:
+    """Whether two solution sets (k, 6) agree modulo 2 pi; also the worst nearest-neighbour distance."""
+    if len(a) == 0 or len(b) == 0:
+        return len(a) == len(b), 0.0
+    d = angle_distance(a[:, None, :], b[None, :, :]).max(axis=-1)
+    worst = max(d.min(axis=1).max(), d.min(axis=0).max())
+    return bool(worst < tol and len(a) == len(b)), float(worst)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--arm", choices=("arm1", "arm2"), default="arm1")
+    parser.add_argument("-n", "--samples", type=int, default=10_000, help="poses (10,000)")
+    parser.add_argument("--single-samples", type=int, default=2_000, help="poses for the single-pose IK loop")
+    parser.add_argument("--clik-samples", type=int, default=200, help="poses for CLIK (slow)")
+    parser.add_argument(
+        "--clik-eps", type=float, default=1e-4, help="CLIK stop tolerance on |log6| (docs: 1e-4)"
+    )
+    parser.add_argument("--repeat", type=int, default=5, help="best of this many timings")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--urdf", type=Path, default=None)
+    parser.add_argument("--out", type=Path, default=None, help="folder for bench_ik.json")
+    parser.add_argument("--strict", action="store_true", help="exit 1 if a floor is missed")
+    args = parser.parse_args(argv)
+
+    robot = load_robot(args.urdf)
+    arm: Arm = getattr(robot, args.arm)
+    rng = np.random.default_rng(args.seed)
+    q_true = rng.uniform(arm.lower, arm.upper, (args.samples, 6))
+    pin_arm = ArmPinocchio(robot, args.arm)
+    T = arm.fk(q_true)
+    n = len(T)
+    results: dict[str, dict] = {}
+
+    # batched analytic
+    arm.ik_batch(T[:100])  # warm-up
+    t, (qb, valid) = _best_time(lambda: arm.ik_batch(T), args.repeat)
+    idx = np.nonzero(valid)
+    err = pose_errors(pin_arm.fk(qb[idx]), T[idx[0]])
+    results["analytic batched"] = _res(t, n, valid.sum(), err, 1.0)
+    ours = [qb[i][valid[i]] for i in range(n)]
+
+    # single-pose analytic
+    m = min(args.single_samples, n)
+    t, sols = _best_time(lambda: [arm.ik(T[i]) for i in range(m)], max(1, args.repeat // 2))
+    flat = np.concatenate(sols)
+    err = pose_errors(pin_arm.fk(flat), np.repeat(T[:m], [len(s) for s in sols], axis=0))
+    results["analytic single"] = _res(t, m, len(flat), err, 1.0)
+    single_match = all(np.array_equal(sols[i], ours[i]) for i in range(m))
+
+    # EAIK
+    set_match = None
+    try:
+        eaik = eaik_robot(arm)
+    except ImportError:
+        eaik = None
+        print("eaik not installed (pip install eaik): EAIK column skipped")
+    if eaik is not None:
+        poses = [x for x in T]
+        for threads in (1, 2):
+            t, out = _best_time(lambda th=threads: eaik.IK_batched(poses, th), args.repeat)
+            eq = [wrap_angle(np.asarray(s.Q)[~np.asarray(s.is_LS, dtype=bool)]).reshape(-1, 6) for s in out]
+            flat_e = np.concatenate(eq)
+            err = pose_errors(pin_arm.fk(flat_e), np.repeat(T, [len(s) for s in eq], axis=0))
+            results[f"EAIK batched {threads} thr"] = _res(t, n, len(flat_e), err, 1.0)
+        matches = [same_set(ours[i], eq[i], SET_TOL) for i in range(n)]
+        set_match = {
+            "poses_same_set": int(sum(mm for mm, _ in matches)),
+            "poses": n,
+            "worst_distance_rad": float(max(d for _, d in matches)),
+        }
+
+    # Pinocchio CLIK
+    k = min(args.clik_samples, n)
+    q0 = rng.uniform(arm.lower, arm.upper, (k, 6))
+    t0 = time.perf_counter()
+    clik = [pin_arm.clik(T[i], q0[i], args.clik_eps, 1000, 1e-1, 1e-12) for i in range(k)]
+    t = time.perf_counter() - t0
+    ok = np.array([s for _, s in clik])
+    q_clik = np.array([q for q, _ in clik])
+    err = pose_errors(pin_arm.fk(q_clik[ok]), T[:k][ok])
+    results["Pinocchio CLIK"] = _res(t, k, int(ok.sum()), err, float(ok.mean()))
+
+    base = results["analytic batched"]["us_per_pose"]
+    for r in results.values():
+        r["ratio_to_batched"] = r["us_per_pose"] / base
+    print(f"bench_ik: {args.arm}, {n} poses (seed {args.seed}), best of {args.repeat}")
+    header = (
+        f"{'method':22} {'poses':>7} {'us/pose':>10} {'poses/s':>11} {'sol/pose':>9} {'success':>8} "
+        f"{'max pos err':>12} {'max rot err':>12} {'x batched':>10}"
+    )
+    print(header)
+    print("-" * len(header))
+    for name, r in results.items():
+        print(
+            f"{name:22} {r['poses']:>7} {r['us_per_pose']:>10.3f} {r['poses_per_s']:>11.0f} "
+            f"{r['solutions_per_pose']:>9.3f} {r['success_rate']:>8.3f} {r['max_position_error_m']:>12.2e} "
+            f"{r['max_rotation_error_rad']:>12.2e} {r['ratio_to_batched']:>10.1f}"
+        )
+    print(f"\nsingle-pose IK == batched IK on {m} poses: {single_match}")
+    floors = {}
+    if set_match is not None:
+        e1 = results["EAIK batched 1 thr"]["us_per_pose"]
+        print(
+            f"same solution sets as EAIK (to {SET_TOL:g} rad): {set_match['poses_same_set']}/{n} poses, "
+            f"worst distance {set_match['worst_distance_rad']:.2e} rad"
+        )
+        floors["batched <= EAIK (1 thread) per pose"] = base <= e1
+        floors["same solution sets as EAIK"] = set_match["poses_same_set"] == n
+    floors[">= 1000x faster than CLIK"] = results["Pinocchio CLIK"]["us_per_pose"] >= 1000.0 * base
+    for name, passed in floors.items():
+        print(f"floor {'PASS' if passed else 'FAIL'}: {name}")
+
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        report = {
+            "arm": args.arm,
+            "seed": args.seed,
+            "results": results,
+            "eaik_sets": set_match,
+            "floors": {k_: bool(v) for k_, v in floors.items()},
+            "single_equals_batched": single_match,
+        }
+        (args.out / f"bench_ik_{args.arm}.json").write_text(json.dumps(report, indent=2))
+    return 1 if args.strict and not all(floors.values()) else 0
+
+
+def _res(t: float, n: int, n_solutions: int, err: tuple[float, float], success: float) -> dict:
+    return {
+        "poses": n,
+        "seconds": t,
+        "us_per_pose": t / n * 1e6,
+        "poses_per_s": n / t,
+        "solutions_per_pose": n_solutions / n,
+        "success_rate": success,
+        "max_position_error_m": err[0],
+        "max_rotation_error_rad": err[1],
+    }
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,313 @@
+"""The TACCS robot: both arms loaded from the URDF with Pinocchio, screw FK / analytic IK (Eqs. 1-5, 7).
+
+Frames (READING.md Section 1): frame 1 = ``base`` (system base, base of arm 1); frame 2 = ``arm1_ee`` (end of
+arm 1, base of arm 2); frame 3 = ``arm2_ee`` (end of arm 2, the task frame). ``T_b_in_a`` is the pose of frame
+``b`` in frame ``a``. Screw axes are ``[w; v]`` (Pinocchio's twists are ``[v; w]``, see
+:mod:`taccs.kinematics.screws`). The screw axes and home poses are read from the Pinocchio model at ``q = 0``,
+not typed in a second time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from taccs.errors import RobotDescriptionError
+from taccs.kinematics.ik import N_BRANCHES, ArmGeometry, arm_geometry, ik, ik_batch
+from taccs.kinematics.screws import check_transform, inverse_transform, poe_fk, twist_from_pinocchio
+
+#: The URDF shipped with the repository (``<repo>/urdf/taccs.urdf``).
+DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "taccs.urdf"
+
+#: Joint names of each arm, in chain order.
+ARM1_JOINTS = tuple(f"arm1_joint{i}" for i in range(1, 7))
+ARM2_JOINTS = tuple(f"arm2_joint{i}" for i in range(1, 7))
+
+#: Frame names of frames 1, 2, 3.
+FRAME1, FRAME2, FRAME3 = "base", "arm1_ee", "arm2_ee"
+
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+
+
+@dataclass(frozen=True, eq=False)
+class Arm:
+    """One six-joint arm: PoE forward kinematics and analytic inverse kinematics in its own base frame.
+
+    Attributes:
+        name: ``"arm1"`` or ``"arm2"``.
+        joint_names: its joints in chain order, 6 names.
+        screws: space screw axes ``[w; v]`` at home in the arm's base frame, shape (6, 6) [-, m].
+        home: end-frame pose at ``q = 0`` in the base frame, shape (4, 4) [m].
+        lower, upper: joint position limits, shape (6,) [rad].
+        velocity_limit: joint speed limits, shape (6,) [rad/s].
+        geometry: constants of the analytic IK (shoulder point, wrist centre, ...).
+    """
+
+    name: str
+    joint_names: tuple[str, ...]
+    screws: NDArray[np.float64]
+    home: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    velocity_limit: NDArray[np.float64]
+    geometry: ArmGeometry = field(repr=False)
+
+    @classmethod
+    def from_screws(
+        cls,
+        name: str,
+        screws: ArrayLike,
+        home: ArrayLike,
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+        velocity_limit: ArrayLike | None = None,
+        joint_names: tuple[str, ...] | None = None,
+    ) -> Arm:
+        """Build an arm from screw axes ``[w; v]`` (6, 6) and home pose (4, 4); limits default to +-pi, inf.
+
+        Raises:
+            RobotDescriptionError: the axes are not of the supported family (see :func:`arm_geometry`).
+        """
+        screws = np.array(screws, dtype=float)
+        home = np.array(home, dtype=float)
+        return cls(
+            name=name,
+            joint_names=joint_names or tuple(f"{name}_joint{i}" for i in range(1, 7)),
+            screws=screws,
+            home=home,
+            lower=np.full(6, -np.pi) if lower is None else np.array(lower, dtype=float),
+            upper=np.full(6, np.pi) if upper is None else np.array(upper, dtype=float),
+            velocity_limit=np.full(6, np.inf)
+            if velocity_limit is None
+            else np.array(velocity_limit, dtype=float),
+            geometry=arm_geometry(screws, home, name),
+        )
+
+    def fk(self, q: ArrayLike) -> NDArray[np.float64]:
+        """End-frame pose in the arm's base frame by the product of exponentials (Eqs. 4, 7).
+
+        Args:
+            q: joint angles [rad], shape (6,) or (N, 6).
+
+        Returns:
+            ``T_ee_in_base``, shape (4, 4) or (N, 4, 4) [m]; for arm 1 the pose of frame 2 in frame 1,
+            for arm 2 that of frame 3 in frame 2.
+        """
+        return poe_fk(self.screws, self.home, q)
+
+    def ik(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
+        """All distinct IK solutions within the limits, angles in (-pi, pi] (Section 2).
+
+        Args:
+            T_ee_in_base: pose of the end frame in the arm's base frame, shape (4, 4) [m].
+
+        Returns:
+            shape (k, 6) [rad], ``0 <= k <= 8``; ``(0, 6)`` if the pose is unreachable.
+
+        Raises:
+            InvalidTransformError: (a ValueError) ``T_ee_in_base`` is not a rigid transform.
+        """
+        return ik(self.geometry, T_ee_in_base, self.lower, self.upper)
+
+    def ik_batch(self, T_ee_in_base: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Batched IK in 8 fixed branch slots (see :func:`taccs.kinematics.ik.ik_batch`).
+
+        Args:
+            T_ee_in_base: poses, shape (N, 4, 4) [m].
+
+        Returns:
+            ``q`` shape (N, 8, 6) [rad] (NaN in invalid slots) and ``valid`` shape (N, 8).
+        """
+        return ik_batch(self.geometry, T_ee_in_base, self.lower, self.upper)
+
+
+def _pin_frame(model: pin.Model, name: str, path: Path) -> int:
+    if not model.existFrame(name):
+        raise RobotDescriptionError(f"{path}: the URDF has no link/frame named '{name}'")
+    return model.getFrameId(name)
+
+
+def _pin_joint(model: pin.Model, name: str, path: Path) -> int:
+    if not model.existJointName(name):
+        raise RobotDescriptionError(f"{path}: the URDF has no joint named '{name}'")
+    jid = model.getJointId(name)
+    kind = model.joints[jid].shortname()
+    if kind not in _REVOLUTE:
+        raise RobotDescriptionError(f"{path}: joint '{name}' is {kind}, expected a revolute joint")
+    return jid
+
+
+class Robot:
+    """The two-arm cascade: arm 1 on frame 1, arm 2 on frame 2 (the end of arm 1).
+
+    Attributes:
+        model: the Pinocchio model of the whole system.
+        urdf_path: the URDF it was loaded from.
+        joint_names: the 12 joints in the order of ``q12`` (arm 1 J1-J6, then arm 2 J1-J6).
+        arm1: arm 1, in frame 1; ``arm1.fk`` gives ``T_2_in_1``.
+        arm2: arm 2, in frame 2; ``arm2.fk`` gives ``T_3_in_2``.
+        q_index: position of each of the 12 joints in Pinocchio's configuration vector, shape (12,).
+    """
+
+    def __init__(self, model: pin.Model, urdf_path: Path) -> None:
+        self.model = model
+        self.urdf_path = urdf_path
+        self.joint_names: tuple[str, ...] = ARM1_JOINTS + ARM2_JOINTS
+        jids = [_pin_joint(model, name, urdf_path) for name in self.joint_names]
+        fids = [_pin_frame(model, name, urdf_path) for name in (FRAME1, FRAME2, FRAME3)]
+        self.q_index = np.array([model.joints[j].idx_q for j in jids])
+        v_index = np.array([model.joints[j].idx_v for j in jids])
+        data = model.createData()
+        q0 = pin.neutral(model)
+        pin.computeJointJacobians(model, data, q0)
+        pin.updateFramePlacements(model, data)
+        # Columns of the WORLD Jacobian at q = 0 are the space screw axes in Pinocchio's [v; w] order.
+        S_in_world = twist_from_pinocchio(np.asarray(data.J)[:, v_index].T)  # (12, 6) [w; v]
+        T_1_in_world = data.oMf[fids[0]]
+        T_2_in_world = data.oMf[fids[1]]
+        T_3_in_world = data.oMf[fids[2]]
+
+        def _screws_in(frame: pin.SE3, rows: NDArray[np.float64]) -> NDArray[np.float64]:
+            out = []
+            for s in rows:
+                m = frame.actInv(pin.Motion(np.concatenate([s[3:], s[:3]])))
+                out.append(np.concatenate([m.angular, m.linear]))
+            return np.array(out)
+
+        lower = np.asarray(model.lowerPositionLimit)[self.q_index]
+        upper = np.asarray(model.upperPositionLimit)[self.q_index]
+        vel = np.asarray(model.velocityLimit)[v_index]
+        self.arm1 = Arm.from_screws(
+            "arm1",
+            _screws_in(T_1_in_world, S_in_world[:6]),
+            (T_1_in_world.actInv(T_2_in_world)).homogeneous,
+            lower[:6],
+            upper[:6],
+            vel[:6],
+            ARM1_JOINTS,
+        )
+        self.arm2 = Arm.from_screws(
+            "arm2",
+            _screws_in(T_2_in_world, S_in_world[6:]),
+            (T_2_in_world.actInv(T_3_in_world)).homogeneous,
+            lower[6:],
+            upper[6:],
+            vel[6:],
+            ARM2_JOINTS,
+        )
+
+    @property
+    def lower(self) -> NDArray[np.float64]:
+        """Lower joint limits of the 12 joints, shape (12,) [rad]."""
+        return np.concatenate([self.arm1.lower, self.arm2.lower])
+
+    @property
+    def upper(self) -> NDArray[np.float64]:
+        """Upper joint limits of the 12 joints, shape (12,) [rad]."""
+        return np.concatenate([self.arm1.upper, self.arm2.upper])
+
+    @property
+    def velocity_limit(self) -> NDArray[np.float64]:
+        """Speed limits of the 12 joints, shape (12,) [rad/s]."""
+        return np.concatenate([self.arm1.velocity_limit, self.arm2.velocity_limit])
+
+    def to_pinocchio_q(self, q12: ArrayLike) -> NDArray[np.float64]:
+        """Pinocchio configuration(s) from ``q12`` in ``joint_names`` order.
+
+        Shapes: (12,) -> (nq,), (N, 12) -> (N, nq) [rad].
+        """
+        q12 = np.asarray(q12, dtype=float)
+        out = np.zeros(q12.shape[:-1] + (self.model.nq,))
+        out[..., self.q_index] = q12
+        return out
+
+    def fk(self, q12: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Poses of frames 2 and 3 in frame 1 (Eq. 3: ``T_3_in_1 = T_2_in_1 T_3_in_2``).
+
+        Args:
+            q12: joint angles [rad], shape (12,) or (N, 12), arm 1 first.
+
+        Returns:
+            ``(T_2_in_1, T_3_in_1)``, each (4, 4) or (N, 4, 4) [m].
+        """
+        q12 = np.asarray(q12, dtype=float)
+        if q12.shape[-1] != 12:
+            raise ValueError(f"q12 must have 12 joint angles per row, got shape {q12.shape}")
+        T_2_in_1 = self.arm1.fk(q12[..., :6])
+        T_3_in_2 = self.arm2.fk(q12[..., 6:])
+        return T_2_in_1, T_2_in_1 @ T_3_in_2
+
+    def ik(self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike) -> NDArray[np.float64]:
+        """All TACCS IK solutions for a frame-2 pose and a task pose (Eq. 3), shape (k, 12), ``k <= 64``.
+
+        Arm 2's target is ``T_3_in_2 = T_2_in_1^-1 T_3_in_1``; every arm-1 solution is combined with every
+        arm-2 solution (arm-1 major). Empty ``(0, 12)`` if either arm cannot reach.
+
+        Raises:
+            InvalidTransformError: (a ValueError) either pose is not a rigid transform of shape (4, 4).
+        """
+        T_2_in_1 = check_transform(T_2_in_1, "T_2_in_1")
+        T_3_in_1 = check_transform(T_3_in_1, "T_3_in_1")
+        q_arm1 = self.arm1.ik(T_2_in_1)
+        q_arm2 = self.arm2.ik(inverse_transform(T_2_in_1) @ T_3_in_1)
+        k1, k2 = q_arm1.shape[0], q_arm2.shape[0]
+        return np.concatenate([np.repeat(q_arm1, k2, axis=0), np.tile(q_arm2, (k1, 1))], axis=1).reshape(
+            k1 * k2, 12
+        )
+
+    def ik_batch(
+        self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Batched TACCS IK for the planners (Eqs. 2, 3), in 64 fixed slots ``8 i_arm1 + i_arm2``.
+
+        Args:
+            T_2_in_1: frame-2 poses, shape (N, 4, 4) [m].
+            T_3_in_1: task pose(s), shape (4, 4) (shared) or (N, 4, 4).
+
+        Returns:
+            ``q`` shape (N, 64, 12) [rad] (NaN in invalid slots) and ``valid`` shape (N, 64).
+        """
+        T_2_in_1 = check_transform(T_2_in_1, "T_2_in_1")
+        T_3_in_1 = check_transform(T_3_in_1, "T_3_in_1")
+        if T_2_in_1.ndim == 2:
+            T_2_in_1 = T_2_in_1[None]
+        n = T_2_in_1.shape[0]
+        T_3_in_2 = inverse_transform(T_2_in_1) @ T_3_in_1
+        q1, v1 = ik_batch(self.arm1.geometry, T_2_in_1, self.arm1.lower, self.arm1.upper, check=False)
+        q2, v2 = ik_batch(self.arm2.geometry, T_3_in_2, self.arm2.lower, self.arm2.upper, check=False)
+        q = np.empty((n, N_BRANCHES, N_BRANCHES, 12))
+        q[..., :6] = q1[:, :, None, :]
+        q[..., 6:] = q2[:, None, :, :]
+        valid = v1[:, :, None] & v2[:, None, :]
+        q = q.reshape(n, N_BRANCHES * N_BRANCHES, 12)
+        valid = valid.reshape(n, N_BRANCHES * N_BRANCHES)
+        q[~valid] = np.nan
+        return q, valid
+
+    def __repr__(self) -> str:
+        return f"Robot(urdf_path={str(self.urdf_path)!r}, joints={len(self.joint_names)})"
+
+
+def load_robot(path: str | Path | None = None) -> Robot:
+    """Load the TACCS from a URDF (default ``<repo>/urdf/taccs.urdf``) with Pinocchio.
+
+    Args:
+        path: URDF file; ``None`` for :data:`DEFAULT_URDF`.
+
+    Raises:
+        RobotDescriptionError: (a ValueError) the file is missing or unreadable, lacks one of the joints
+            ``arm{1,2}_joint{1..6}`` or the frames ``base``, ``arm1_ee``, ``arm2_ee``, or an arm is not of
+            the supported family (J1 _|_ J2 meeting, J2 || J3, spherical wrist J4-J5-J6 with J4 _|_ J5).
+    """
+    urdf_path = Path(DEFAULT_URDF if path is None else path)
+    if not urdf_path.is_file():
+        raise RobotDescriptionError(f"robot description not found: {urdf_path}")
+    try:
+        model = pin.buildModelFromUrdf(str(urdf_path))
+    except (RuntimeError, ValueError) as exc:
+        raise RobotDescriptionError(f"{urdf_path}: Pinocchio cannot parse the URDF: {exc}") from exc
+    return Robot(model, urdf_path)
