@@ -1,0 +1,354 @@
+"""Clearance DI(q) of Eq. 6 over the hybrid envelope, with a certified lower bound, batched.
+
+``DI = min { fun_CP(rho_i, tau_k), fun_PP(zeta_j, tau_k) }`` (Eq. 6): the least distance between the robot's
+circle slices / end discs / box faces (:mod:`taccs.collision.robot_envelope`) and the obstacles' faces
+(:mod:`taccs.collision.scene`), over every robot part x obstacle pair except R1 and R2 x capsule (they are
+mounted on it, READING.md section 5). Containment counts as collision (distance 0): a robot element whose
+centre lies inside an obstacle polytope, or an obstacle vertex inside a robot part.
+
+Certified lower bound (READING.md section 7). Let C be a robot cylinder with actual slice spacing h, O a
+convex obstacle and P its envelope (O itself for a box, the circumscribed prism for a cylinder, so O is inside
+P). Let x in C and y in O be a closest pair of the true shapes, d_true = |x - y|.
+
+* If d_true > 0, x lies on the surface of C: on an end disc (part of the envelope), or on the side surface at
+  an axial position within h/2 of a slice circle, so moving x along the axis reaches a slice point x' with
+  |x - x'| <= h/2. As y is in P, ``DI_pair <= |x' - y| <= d_true + h/2``.
+* If the true shapes touch or overlap (d_true = 0): if O meets the surface of C, the same argument gives
+  DI_pair <= h/2. Otherwise O is inside C or C inside O. If C is inside O (inside P) every element centre is
+  inside P (containment, DI_pair = 0). If O is inside C, either P pokes out of C and crosses its surface
+  (DI_pair <= h/2, as before), or P lies inside C and its vertices are inside C (containment, 0).
+
+So ``d_true >= DI_pair - h/2`` for every pair, and ``lower_bound = min over pairs max(0, DI_pair - h_pair/2)``
+never exceeds the true distance (boxes' faces are exact: h = 0). The other way round, slices and discs are
+subsets of C and every prism point lies within ``epsilon_actual <= epsilon`` of O, so ``DI >= d_true -
+epsilon``: ``-epsilon <= DI - d_true <= h/2``. The tests check both against Coal on >= 10,000 configurations
+per case.
+
+Culling (conservative): a part x obstacle pair, an element x obstacle pair or an element x face pair is
+skipped only when a lower bound of its envelope distance, minus the part's h/2, already exceeds ``U``: the
+smaller of ``cap`` and an upper bound of DI (the distance between an envelope point and an obstacle-surface
+point of the pair whose bounding capsules are closest). Skipped pairs then have envelope distance > U >= DI
+and true distance > U >= lower_bound, so neither result changes.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from taccs.collision import _pipeline
+from taccs.collision.robot_envelope import N_JOINTS, RobotEnvelope
+from taccs.collision.scene import Scene
+
+#: Configurations evaluated together; larger batches are cut into chunks of this size.
+_CHUNK = 256
+_BATCH_ARRAYS = ("distance", "lower_bound", "part", "obstacle", "point_robot", "point_obstacle", "capped")
+
+#: Parts mounted on the capsule and not checked against it (READING.md section 5).
+MOUNTED_PARTS = ("R1", "R2")
+
+
+@dataclass(frozen=True)
+class ClearanceResult:
+    """DI of one configuration.
+
+    Attributes:
+        distance: the envelope clearance DI (Eq. 6) [m]; equal to ``cap`` (meaning ">= cap") when ``capped``.
+        lower_bound: a distance [m] that provably does not exceed the true robot-obstacle distance.
+        pair: (robot part, obstacle) attaining ``distance``, e.g. ``("R22", "O5")``; when ``capped``, the pair
+            of the least distance computed (>= cap), or ``None`` when every pair was culled.
+        point_robot, point_obstacle: the closest points, shape (3,) [m] in frame 1 (NaN when ``pair`` is
+        None).
+        capped: True when the distance is only known to be >= ``cap``.
+    """
+
+    distance: float
+    lower_bound: float
+    pair: tuple[str, str] | None
+    point_robot: NDArray[np.float64]
+    point_obstacle: NDArray[np.float64]
+    capped: bool = False
+
+
+@dataclass(frozen=True)
+class ClearanceBatch:
+    """DI of N configurations (arrays with the batch first).
+
+    Attributes:
+        distance, lower_bound: shape (N,) [m] (see :class:`ClearanceResult`).
+        part, obstacle: indices into ``part_names`` / ``obstacle_names``, shape (N,) (-1 when capped and
+        culled).
+        point_robot, point_obstacle: shape (N, 3) [m].
+        capped: shape (N,) bool.
+        part_names, obstacle_names: the names the indices refer to.
+    """
+
+    distance: NDArray[np.float64]
+    lower_bound: NDArray[np.float64]
+    part: NDArray[np.intp]
+    obstacle: NDArray[np.intp]
+    point_robot: NDArray[np.float64]
+    point_obstacle: NDArray[np.float64]
+    capped: NDArray[np.bool_]
+    part_names: tuple[str, ...]
+    obstacle_names: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.distance)
+
+    def pair(self, i: int) -> tuple[str, str] | None:
+        """(robot part, obstacle) of configuration ``i``."""
+        if self.part[i] < 0:
+            return None
+        return self.part_names[self.part[i]], self.obstacle_names[self.obstacle[i]]
+
+    def __getitem__(self, i: int) -> ClearanceResult:
+        return ClearanceResult(
+            float(self.distance[i]),
+            float(self.lower_bound[i]),
+            self.pair(i),
+            self.point_robot[i].copy(),
+            self.point_obstacle[i].copy(),
+            bool(self.capped[i]),
+        )
+
+
+class ClearanceModel:
+    """Per-case precomputation of Eq. 6: the robot envelope, the scene, element tables. Build once, reuse.
+
+    Args:
+        case: a :class:`~taccs.case.Case` (uses ``robot_path``, ``slice_spacing``, ``obstacles``, ``capsule``,
+            ``epsilon``).
+    """
+
+    def __init__(self, case) -> None:
+        self.env = RobotEnvelope(case.robot_path, case.slice_spacing)
+        self.scene = Scene.from_case(case)
+        env, sc = self.env, self.scene
+        n_parts, n_obs = len(env.parts), len(sc.polytopes)
+        self.allowed = np.ones((n_parts, n_obs), dtype=bool)
+        for name in MOUNTED_PARTS:
+            if name in env.part_names:
+                self.allowed[env.part_index(name), sc.is_capsule] = False
+        # Round elements: interior slice circles and end discs (an end disc contains its end circle).
+        keep = ~env.circle_is_end
+        part = np.concatenate([env.circle_part[keep], env.disc_part])
+        order = np.argsort(part, kind="stable")
+        self.r_part = part[order]
+        self.r_centre = np.concatenate([env.circle_centre[keep], env.disc_centre])[order]
+        self.r_normal = np.concatenate([env.circle_normal[keep], env.disc_normal])[order]
+        self.r_radius = np.concatenate([env.circle_radius[keep], env.disc_radius])[order]
+        self.r_is_disc = np.concatenate([np.zeros(keep.sum(), bool), np.ones(len(env.disc_part), bool)])[
+            order
+        ]
+        self.r_link = env.part_link[self.r_part]
+        self.r_start, self.r_count = _ranges(self.r_part, n_parts)
+        # Face elements of robot boxes.
+        order = np.argsort(env.face_part, kind="stable")
+        self.f_part = env.face_part[order]
+        self.f_verts = env.face_vertices[order]
+        self.f_link = env.part_link[self.f_part]
+        self.f_start, self.f_count = _ranges(self.f_part, n_parts)
+        # Per-part frames for the obstacle-vertex containment test.
+        self.p_T = np.array([p.T_part_in_link for p in env.parts])
+        self.p_is_box = np.array([p.kind == "box" for p in env.parts])
+        self.p_n_int = np.array(
+            [round(p.length / p.spacing) if p.kind == "cylinder" else 0 for p in env.parts]
+        )
+        self.p_half = np.array(
+            [p.size / 2 if p.kind == "box" else [p.radius, p.radius, p.length / 2] for p in env.parts]
+        )
+        # Obstacles: face ranges, vertex ranges, an interior point from which to cast rays.
+        self.o_fstart, self.o_fcount = _ranges(sc.face_obstacle, n_obs)
+        self.o_vstart, self.o_vcount = _ranges(sc.vertex_obstacle, n_obs)
+        self.o_centre = np.array([p.vertices.mean(axis=0) for p in sc.polytopes])
+        # All faces plus one dummy face (normal 0, offset +inf: height -inf), and each obstacle's face columns
+        # padded with the dummy, for the plane heights of the pipeline.
+        self.face_normal_ext = np.vstack([sc.face_normal, np.zeros((1, 3))])
+        self.face_offset_ext = np.append(sc.face_offset, np.inf)
+        f_max = sc.obs_normals.shape[1]
+        self.o_face_cols = np.full((n_obs, f_max), len(sc.face_offset), dtype=np.intp)
+        for o in range(n_obs):
+            self.o_face_cols[o, : self.o_fcount[o]] = self.o_fstart[o] + np.arange(self.o_fcount[o])
+        self.o_seg_d = sc.seg_b - sc.seg_a
+        self.o_seg_len2 = np.einsum("oi,oi->o", self.o_seg_d, self.o_seg_d)
+        self.o_seg_inv_len2 = 1.0 / self.o_seg_len2
+        self.o_seg_ad = np.einsum("oi,oi->o", sc.seg_a, self.o_seg_d)
+        self.o_seg_aa = np.einsum("oi,oi->o", sc.seg_a, sc.seg_a)
+        self.p_sphere_r = 0.5 * np.linalg.norm(env.part_seg_b - env.part_seg_a, axis=1) + env.part_seg_radius
+        self.o_axis_inside = np.array([p.kind == "prism" for p in sc.polytopes])
+        self.part_names = env.part_names
+        self.obstacle_names = sc.names
+        self._swept: NDArray[np.float64] | None = None
+
+    # ------------------------------------------------------------------------------------------------ API
+    @property
+    def swept_radii(self) -> NDArray[np.float64]:
+        """See :func:`swept_bound`; shape (12,) [m]."""
+        if self._swept is None:
+            self._swept = _swept_radii(self.env)
+        return self._swept
+
+    def distance(self, q12: ArrayLike, cap: float | None = None) -> ClearanceResult:
+        """DI (Eq. 6) and its certified lower bound for one configuration ``q12`` (12,) [rad]."""
+        q = np.asarray(q12, dtype=float)
+        if q.shape != (N_JOINTS,):
+            raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
+        return self.distance_batch(q[None], cap)[0]
+
+    def distance_batch(self, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
+        """DI (Eq. 6) for a batch of configurations.
+
+        Args:
+            q: joint angles [rad], shape (N, 12).
+            cap: report distances above ``cap`` [m] as ``cap`` (``capped``), to save work; ``None``: exact.
+
+        Returns:
+            a :class:`ClearanceBatch` of N results.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != N_JOINTS:
+            raise ValueError(f"q must have shape (N, {N_JOINTS}), got {q.shape}")
+        if cap is not None and not cap > 0:
+            raise ValueError(f"cap must be > 0 (m) or None, got {cap!r}")
+        cap = np.inf if cap is None else float(cap)
+        if len(q) <= _CHUNK:
+            return _evaluate(self, q, cap)
+        # Chunks keep the working arrays in cache; the results are the same.
+        parts = [_evaluate(self, q[i : i + _CHUNK], cap) for i in range(0, len(q), _CHUNK)]
+        return ClearanceBatch(
+            *(np.concatenate([getattr(b, f) for b in parts]) for f in _BATCH_ARRAYS),
+            self.part_names,
+            self.obstacle_names,
+        )
+
+
+def _swept_radii(env: RobotEnvelope) -> NDArray[np.float64]:
+    """Per joint j, an upper bound r_j [m] on the distance from joint j's axis of any robot surface point it
+    moves,
+    valid for every configuration (see :func:`swept_bound`)."""
+    R, p = env.link_poses(np.zeros((1, N_JOINTS)))
+    R, p = R[0], p[0]
+    q_of_link = np.array(env._link_q)
+    origin = {int(q_of_link[li]): p[li] for li in range(len(env.link_names)) if q_of_link[li] >= 0}
+    axis = {
+        int(q_of_link[li]): R[li] @ env._link_axis[li]
+        for li in range(len(env.link_names))
+        if q_of_link[li] >= 0
+    }
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+
+    def axis_distance(x: NDArray[np.float64], j: int) -> NDArray[np.float64]:
+        w = np.atleast_2d(x) - origin[j]
+        return np.linalg.norm(w - np.outer(w @ axis[j], axis[j]), axis=-1)
+
+    radii = np.zeros(N_JOINTS)
+    for part in env.parts:
+        k = part.n_moving - 1  # the last joint that moves the part; it is rigid in that joint's link
+        if k < 0:
+            continue
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R[part.link], p[part.link]
+        T = T @ part.T_part_in_link
+        if part.kind == "box":
+            pts = corners * part.size / 2 @ T[:3, :3].T + T[:3, 3]
+            far_from_ok = np.linalg.norm(pts - origin[k], axis=1).max()
+            to_axis = axis_distance(pts, k).max()
+        else:
+            a = T[:3, 2]
+            ends = T[:3, 3] + np.outer([-part.length / 2, part.length / 2], a)
+            w = ends - origin[k]
+            h = w @ a
+            rho = np.linalg.norm(w - np.outer(h, a), axis=1)
+            far_from_ok = np.sqrt(h**2 + (rho + part.radius) ** 2).max()  # farthest rim point from o_k
+            to_axis = axis_distance(ends, k).max() + part.radius
+        radii[k] = max(radii[k], to_axis)
+        # Joints before k: distance of o_(j+1) from axis j, then the invariant chain o_(j+1) ... o_k.
+        chain = far_from_ok
+        for j in range(k - 1, -1, -1):
+            radii[j] = max(radii[j], float(axis_distance(origin[j + 1], j)[0]) + chain)
+            chain += np.linalg.norm(origin[j + 1] - origin[j])
+    return radii
+
+
+def _ranges(owner: NDArray[np.intp], n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Start and count of each owner 0..n-1 in an array sorted by owner."""
+    count = np.bincount(owner, minlength=n).astype(np.intp)
+    return (np.cumsum(count) - count).astype(np.intp), count
+
+
+def _evaluate(m: ClearanceModel, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
+    return _reduce(m, q.shape[0], _pipeline.evaluate(m, q, cap), cap)
+
+
+def _reduce(m: ClearanceModel, n_cfg: int, cands: _pipeline.Candidates, cap: float) -> ClearanceBatch:
+    n, pa, ob, d, hh, x, y = cands.cat()
+    dist = np.full(n_cfg, np.inf)
+    lower = np.full(n_cfg, np.inf)
+    part = np.full(n_cfg, -1, dtype=np.intp)
+    obst = np.full(n_cfg, -1, dtype=np.intp)
+    xr = np.full((n_cfg, 3), np.nan)
+    yo = np.full((n_cfg, 3), np.nan)
+    if len(d):
+        np.minimum.at(lower, n, np.maximum(d - hh, 0.0))
+        order = np.lexsort((d, n))
+        first = order[np.flatnonzero(np.r_[True, n[order][1:] != n[order][:-1]])]
+        cfg = n[first]
+        dist[cfg], part[cfg], obst[cfg] = d[first], pa[first], ob[first]
+        xr[cfg], yo[cfg] = x[first], y[first]
+    capped = dist >= cap
+    dist = np.minimum(dist, cap)
+    lower = np.minimum(lower, cap)
+    return ClearanceBatch(dist, lower, part, obst, xr, yo, capped, m.part_names, m.obstacle_names)
+
+
+# ---------------------------------------------------------------------------------------------- module API
+_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def clearance_model(case) -> ClearanceModel:
+    """The :class:`ClearanceModel` of ``case``, built on first use and cached while the case lives."""
+    model = _MODELS.get(case)
+    if model is None:
+        model = ClearanceModel(case)
+        _MODELS[case] = model
+    return model
+
+
+def min_distance(case, q12: ArrayLike, cap: float | None = None) -> ClearanceResult:
+    """Envelope clearance DI (Eq. 6) of one configuration, with its certified lower bound.
+
+    Args:
+        case: a :class:`~taccs.case.Case`.
+        q12: joint angles [rad], shape (12,) (arm 1 J1-J6, arm 2 J1-J6).
+        cap: distances above ``cap`` [m] may be reported as ``cap`` (``capped``); ``None``: exact.
+
+    Returns:
+        :class:`ClearanceResult` with ``distance``, ``lower_bound``, ``pair``, ``point_robot``,
+        ``point_obstacle``.
+    """
+    return clearance_model(case).distance(q12, cap)
+
+
+def min_distance_batch(case, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
+    """Envelope clearance DI (Eq. 6) of N configurations, shape (N, 12) [rad]; see :func:`min_distance`."""
+    return clearance_model(case).distance_batch(q, cap)
+
+
+def swept_bound(case) -> NDArray[np.float64]:
+    """Per joint j, a radius r_j [m] bounding the distance from joint j's axis of every robot surface point
+    that joint j moves, for every configuration; shape (12,).
+
+    Along a joint-space segment from q_a to q_b, a robot point moves by at most ``sum_j |q_b,j - q_a,j| r_j``
+    (its speed is ``|sum_j qdot_j a_j x (x - o_j)| <= sum_j |qdot_j| r_j``). With lower bounds ``d_a``,
+    ``d_b`` of the clearance at the two ends, the clearance anywhere in between is at least
+    ``(d_a + d_b - sum_j |dq_j| r_j) / 2`` (READING.md section 7: a claim must hold between the samples).
+
+    r_j is built from invariants of the chain: the distance of the next joint's axis point from axis j, the
+    distances between successive joint origins (each pair fixed in one link), and the farthest point of each
+    part from the origin of the last joint that moves it (each at home, where the URDF gives them).
+    """
+    return clearance_model(case).swept_radii.copy()
