@@ -1,0 +1,461 @@
+"""Campaign specs: which cases, methods, seeds and parameter points to run (issue 6).
+
+A spec is YAML; override values are in the units the spec states, like a case file's::
+
+    name: table3
+    description: free text                        # optional
+    units: {length: mm, angle: deg, time: s}      # units of the override values below
+    cases: [../case1.yaml, ../case2.yaml]         # case files, relative to this spec file
+    methods: [single, bilayer]                    # planner methods (taccs.planning.api.plan's ``method``)
+    seeds: {start: 0, count: 30}                  # or a list: [0, 1, 2]
+    overrides: {pso.layer1.max_iter: 200}         # optional: applied to every run
+    grid:                                         # optional: the cartesian product gives the parameter points
+      pso.layer1.w: [0.6, 0.8, 1.0]
+      epsilon: [2, 5]
+    best_known: ../../results/best_known.json     # optional: {"case1": F, "case2": F}, relative to the spec
+
+Override keys (:data:`OVERRIDE_KEYS` lists the canonical ones; the aliases of :data:`ALIASES` are accepted):
+
+========================================  ==================================================  ============
+key                                       what it changes                                     unit
+========================================  ==================================================  ============
+``pso.<layer>.<name>``                    ``case.with_pso(layer, name=value)``; layer in        -
+                                          ``layer1, layer2, single``, name a key of
+                                          ``taccs.case.PSO_KEYS`` (``N_p`` = ``n_particles``)
+``objective.<name>``                      ``case.with_objective(name=value)``                 -
+``distance.epsilon`` (``epsilon``)        ``case.with_settings(epsilon=...)``                 length
+``distance.clearance_threshold``          ``case.with_settings(clearance_threshold=...)``     length
+(``clearance_threshold``, ``threshold``,
+``DI_thred``)
+``distance.slice_spacing``                ``case.with_settings(slice_spacing=...)``           length
+``limits.T_max`` (``T_max``)              ``case.with_settings(T_max=...)``                   time
+``limits.v_max``, ``limits.a_max``        every joint's limit (a number) or a list of 12      angle/time^k
+``limits.joint_lower``, ``joint_upper``   joint ranges D (a number or a list of 12)           angle
+``bounds.<var>``                          one row of ``case.bounds``: [min, max];             length/angle
+                                          var in dx, dy, dz, alpha, beta, gamma
+``feasible.proportion`` (``proportion``)  bounds of (dx, dy, dz) from the feasible-space box   -
+                                          holding this share of the valid samples
+                                          (Section 5, Fig. 11; ``feasible_space.feasible_bounds``)
+``feasible.n_samples``, ``.seed``,        Monte Carlo samples / seed / box rule of that        -
+``.rule``                                 analysis (defaults :data:`FEASIBLE_DEFAULTS`)
+``planner.<name>``                        keyword argument ``name`` of the run function       as given
+========================================  ==================================================  ============
+
+Values are converted to SI on load; a run's identity (:mod:`taccs.campaign.runner`) hashes the SI values.
+Unknown keys, a key given twice (alias and canonical), or a value of the wrong shape raise
+:class:`CampaignSpecError` naming the spec file and the key.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from taccs.case import (
+    ANGLE_UNITS,
+    LENGTH_UNITS,
+    N_JOINTS,
+    OBJECTIVE_KEYS,
+    PSO_KEYS,
+    PSO_LAYERS,
+    TIME_UNITS,
+    VARIABLE_NAMES,
+)
+from taccs.errors import TaccsError
+
+__all__ = [
+    "ALIASES",
+    "FEASIBLE_DEFAULTS",
+    "OVERRIDE_KEYS",
+    "CampaignSpec",
+    "CampaignSpecError",
+    "Point",
+    "canonical_key",
+    "convert_overrides",
+    "load_spec",
+]
+
+#: Method names a spec may list (those of ``taccs.planning.api.plan``).
+METHODS = ("bilayer", "single")
+
+#: Short names accepted in a spec -> canonical key.
+ALIASES: dict[str, str] = {
+    "epsilon": "distance.epsilon",
+    "clearance_threshold": "distance.clearance_threshold",
+    "threshold": "distance.clearance_threshold",
+    "DI_thred": "distance.clearance_threshold",
+    "slice_spacing": "distance.slice_spacing",
+    "T_max": "limits.T_max",
+    "proportion": "feasible.proportion",
+}
+
+#: Defaults of the feasible-space analysis behind ``feasible.proportion``.
+#: (``rule`` None: the default of ``taccs.planning.feasible_space.feasible_bounds``.)
+FEASIBLE_DEFAULTS: dict[str, Any] = {"n_samples": 100_000, "seed": 0, "rule": None}
+
+_PSO_ALIASES = {"N_p": "n_particles", "Np": "n_particles"}
+_LENGTH_KEYS = ("distance.epsilon", "distance.clearance_threshold", "distance.slice_spacing")
+_LIMIT_KEYS = ("limits.T_max", "limits.v_max", "limits.a_max", "limits.joint_lower", "limits.joint_upper")
+_FEASIBLE_KEYS = ("feasible.proportion", "feasible.n_samples", "feasible.seed", "feasible.rule")
+
+#: Every fixed canonical key (``planner.<name>`` keys are open).
+OVERRIDE_KEYS: tuple[str, ...] = (
+    *(f"pso.{layer}.{name}" for layer in PSO_LAYERS for name in PSO_KEYS),
+    *(f"objective.{name}" for name in OBJECTIVE_KEYS),
+    *_LENGTH_KEYS,
+    *_LIMIT_KEYS,
+    *(f"bounds.{var}" for var in VARIABLE_NAMES),
+    *_FEASIBLE_KEYS,
+)
+
+_TOP_REQUIRED = ("name", "units", "cases", "methods", "seeds")
+_TOP_OPTIONAL = ("description", "overrides", "grid", "best_known", "format")
+SPEC_FORMAT = "taccs.campaign/1"
+
+
+class CampaignSpecError(TaccsError, ValueError):
+    """A campaign spec with a missing or unknown field, an unknown override key or a malformed value.
+
+    Attributes:
+        path: the spec file (``None`` for a spec built in code).
+        field: the field or override key at fault, or ``None``.
+    """
+
+    def __init__(self, message: str, path: str | Path | None = None, field: str | None = None) -> None:
+        where = ", ".join(p for p in (f"file {path}" if path else "", f"field {field}" if field else "") if p)
+        super().__init__(f"{where}: {message}" if where else message)
+        self.path = None if path is None else str(path)
+        self.field = field
+
+
+@dataclass(frozen=True)
+class Point:
+    """One parameter point of the grid.
+
+    Attributes:
+        given: grid key (canonical) -> value as written in the spec (spec units); empty for no grid.
+        overrides: every override of the runs at this point (common + grid), canonical key -> SI value.
+    """
+
+    given: Mapping[str, Any]
+    overrides: Mapping[str, Any]
+
+    @property
+    def label(self) -> str:
+        """``"pso.layer1.w=0.8, distance.epsilon=5"``, or ``"default"`` for an empty grid."""
+        if not self.given:
+            return "default"
+        return ", ".join(f"{k}={_fmt(v)}" for k, v in self.given.items())
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A loaded campaign spec (see the module docstring for the file format).
+
+    Attributes:
+        name: the campaign's name.
+        path: the spec file (``None`` if built in code).
+        cases: case files, absolute.
+        methods: planner methods.
+        seeds: the seeds, each run once per case x method x point.
+        units: the units of the override values: ``{"length": .., "angle": .., "time": ..}``.
+        overrides: common overrides, canonical key -> value in spec units.
+        grid: grid key (canonical) -> list of values in spec units.
+        best_known: the best-known-F JSON, absolute, or ``None``.
+        description: free text.
+    """
+
+    name: str
+    path: Path | None
+    cases: tuple[Path, ...]
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    units: Mapping[str, str] = field(default_factory=lambda: {"length": "mm", "angle": "deg", "time": "s"})
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    grid: Mapping[str, Sequence[Any]] = field(default_factory=dict)
+    best_known: Path | None = None
+    description: str = ""
+
+    def points(self) -> list[Point]:
+        """The parameter points: the cartesian product of the grid, in the spec's key order, SI overrides."""
+        keys = list(self.grid)
+        common = convert_overrides(self.overrides, self.units, self.path)
+        out = []
+        for values in itertools.product(*(self.grid[k] for k in keys)):
+            given = dict(zip(keys, values, strict=True))
+            out.append(
+                Point(given=given, overrides={**common, **convert_overrides(given, self.units, self.path)})
+            )
+        return out
+
+    @property
+    def n_runs(self) -> int:
+        """cases x methods x points x seeds."""
+        return (
+            len(self.cases)
+            * len(self.methods)
+            * len(self.seeds)
+            * math.prod(len(v) for v in self.grid.values())
+        )
+
+
+def _fmt(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":")) if isinstance(value, list | dict) else f"{value}"
+
+
+def canonical_key(key: str, path: str | Path | None = None) -> str:
+    """The canonical name of an override key (aliases and ``N_p`` resolved).
+
+    Raises:
+        CampaignSpecError: an unknown key (the message lists the known forms).
+    """
+    if not isinstance(key, str):
+        raise CampaignSpecError(f"override keys must be strings, got {key!r}", path)
+    key = ALIASES.get(key, key)
+    parts = key.split(".")
+    if len(parts) == 3 and parts[0] == "pso":
+        key = f"pso.{parts[1]}.{_PSO_ALIASES.get(parts[2], parts[2])}"
+    if key in OVERRIDE_KEYS or (key.startswith("planner.") and len(key) > len("planner.")):
+        return key
+    if key in ("w", "phi", "n_particles", *_PSO_ALIASES):
+        hint = f"; name the layer, e.g. pso.layer1.{key} (layers: {', '.join(PSO_LAYERS)})"
+    else:
+        hint = (
+            f"; known: pso.<{'|'.join(PSO_LAYERS)}>.<{'|'.join(PSO_KEYS)}|N_p>, objective.<name>, "
+            f"{', '.join(_LENGTH_KEYS + _LIMIT_KEYS + _FEASIBLE_KEYS)}, bounds.<var>, planner.<kwarg>, "
+            f"or an alias ({', '.join(ALIASES)})"
+        )
+    raise CampaignSpecError(f"unknown override key {key!r}{hint}", path, field=key)
+
+
+def _number(value: Any, key: str, path: Any, integer: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise CampaignSpecError(f"must be a finite number, got {value!r}", path, field=key)
+    if integer and int(value) != value:
+        raise CampaignSpecError(f"must be an integer, got {value!r}", path, field=key)
+    return int(value) if integer else float(value)
+
+
+def _per_joint(value: Any, factor: float, key: str, path: Any) -> float | list[float]:
+    if isinstance(value, list):
+        if len(value) != N_JOINTS:
+            raise CampaignSpecError(
+                f"needs {N_JOINTS} values (one per joint), got {len(value)}", path, field=key
+            )
+        return [_number(v, key, path) * factor for v in value]
+    return _number(value, key, path) * factor
+
+
+def convert_overrides(
+    overrides: Mapping[str, Any], units: Mapping[str, str], path: str | Path | None = None
+) -> dict[str, Any]:
+    """Canonical keys and SI values of spec overrides.
+
+    Args:
+        overrides: key (canonical or alias) -> value in ``units``.
+        units: ``{"length": "mm"|"m", "angle": "deg"|"rad", "time": "s"}``.
+        path: the spec file, for error messages.
+
+    Returns:
+        canonical key -> value in SI (m, rad, s); lists for per-joint and bounds values.
+
+    Raises:
+        CampaignSpecError: unknown key, key given twice, malformed value.
+    """
+    length = LENGTH_UNITS[units["length"]]
+    angle = ANGLE_UNITS[units["angle"]]
+    time = TIME_UNITS[units["time"]]
+    out: dict[str, Any] = {}
+    for raw_key, value in overrides.items():
+        key = canonical_key(raw_key, path)
+        if key in out:
+            raise CampaignSpecError(f"given twice (as {raw_key!r} and another alias)", path, field=key)
+        if key.startswith("pso."):
+            integer = PSO_KEYS[key.split(".")[2]][0] is int
+            out[key] = _number(value, key, path, integer=integer)
+        elif key == "objective.energy":
+            if not isinstance(value, str):
+                raise CampaignSpecError(f"must be an energy term's name, got {value!r}", path, field=key)
+            out[key] = value
+        elif key.startswith("objective."):
+            out[key] = _number(value, key, path)
+        elif key in _LENGTH_KEYS:
+            out[key] = _number(value, key, path) * length
+        elif key == "limits.T_max":
+            out[key] = _number(value, key, path) * time
+        elif key == "limits.v_max":
+            out[key] = _per_joint(value, angle / time, key, path)
+        elif key == "limits.a_max":
+            out[key] = _per_joint(value, angle / time**2, key, path)
+        elif key in ("limits.joint_lower", "limits.joint_upper"):
+            out[key] = _per_joint(value, angle, key, path)
+        elif key.startswith("bounds."):
+            var = key.split(".")[1]
+            factor = length if VARIABLE_NAMES.index(var) < 3 else angle
+            if not isinstance(value, list) or len(value) != 2:
+                raise CampaignSpecError(f"must be [min, max], got {value!r}", path, field=key)
+            lo, hi = (_number(v, key, path) * factor for v in value)
+            if lo > hi:
+                raise CampaignSpecError(f"min {value[0]} > max {value[1]}", path, field=key)
+            out[key] = [lo, hi]
+        elif key == "feasible.proportion":
+            p = _number(value, key, path)
+            if not 0.0 < p <= 1.0:
+                raise CampaignSpecError(f"must lie in (0, 1], got {value!r}", path, field=key)
+            out[key] = p
+        elif key in ("feasible.n_samples", "feasible.seed"):
+            out[key] = _number(value, key, path, integer=True)
+        elif key == "feasible.rule":
+            out[key] = str(value)
+        else:  # planner.<kwarg>: passed through; must be JSON for the run's hash
+            try:
+                json.dumps(value)
+            except TypeError as exc:
+                raise CampaignSpecError(f"must be a JSON value, got {value!r}", path, field=key) from exc
+            out[key] = value
+    return out
+
+
+def _fail(message: str, path: Any, field: str | None = None) -> None:
+    raise CampaignSpecError(message, path, field)
+
+
+def _seeds(raw: Any, path: Any) -> tuple[int, ...]:
+    if isinstance(raw, Mapping):
+        if set(raw) != {"start", "count"}:
+            _fail(
+                f"must be a list of integers or {{start: .., count: ..}}, got keys {sorted(raw)}",
+                path,
+                "seeds",
+            )
+        start = _number(raw["start"], "seeds.start", path, integer=True)
+        count = _number(raw["count"], "seeds.count", path, integer=True)
+        if count < 1:
+            _fail(f"must be >= 1, got {count}", path, "seeds.count")
+        seeds = tuple(range(int(start), int(start) + int(count)))
+    elif isinstance(raw, list) and raw:
+        seeds = tuple(int(_number(s, "seeds", path, integer=True)) for s in raw)
+    else:
+        _fail(f"must be a non-empty list of integers or {{start: .., count: ..}}, got {raw!r}", path, "seeds")
+    if len(set(seeds)) != len(seeds):
+        _fail(f"seeds repeat: {list(seeds)}", path, "seeds")
+    return seeds
+
+
+def _units(raw: Any, path: Any) -> dict[str, str]:
+    known = {"length": LENGTH_UNITS, "angle": ANGLE_UNITS, "time": TIME_UNITS}
+    if not isinstance(raw, Mapping) or set(raw) != set(known):
+        _fail(f"must be {{length: .., angle: .., time: ..}}, got {raw!r}", path, "units")
+    for kind, table in known.items():
+        if raw[kind] not in table:
+            _fail(f"unknown {kind} unit {raw[kind]!r}; known: {', '.join(table)}", path, f"units.{kind}")
+    return {k: str(raw[k]) for k in known}
+
+
+def load_spec(source: str | Path | Mapping[str, Any], *, base: str | Path | None = None) -> CampaignSpec:
+    """Load and validate a campaign spec.
+
+    Args:
+        source: a YAML file, or the parsed mapping of one.
+        base: folder that relative case / best-known paths are resolved against; default the spec file's
+            folder (the current directory for a mapping).
+
+    Returns:
+        The :class:`CampaignSpec` (case paths absolute; every override key checked and converted once).
+
+    Raises:
+        CampaignSpecError: unreadable YAML, a missing or unknown field, a missing case file, an unknown
+            method or override key, repeated seeds, an empty grid axis.
+    """
+    path: Path | None = None
+    if isinstance(source, Mapping):
+        raw: Any = source
+    else:
+        path = Path(source)
+        try:
+            raw = yaml.safe_load(path.read_text())
+        except OSError as exc:
+            raise CampaignSpecError(f"cannot read the campaign spec: {exc.strerror or exc}", path) from exc
+        except yaml.YAMLError as exc:
+            raise CampaignSpecError(f"not valid YAML: {exc}", path) from exc
+    root = Path(base) if base is not None else (path.parent if path is not None else Path.cwd())
+    if not isinstance(raw, Mapping):
+        _fail(f"must be a mapping, got {type(raw).__name__}", path)
+    missing = [k for k in _TOP_REQUIRED if k not in raw]
+    if missing:
+        _fail(f"missing field(s) {', '.join(missing)}", path, missing[0])
+    unknown = [k for k in raw if k not in _TOP_REQUIRED + _TOP_OPTIONAL]
+    if unknown:
+        _fail(f"unknown field(s) {', '.join(map(str, unknown))}", path, str(unknown[0]))
+    if raw.get("format", SPEC_FORMAT) != SPEC_FORMAT:
+        _fail(f"unknown format {raw['format']!r}; this taccs reads {SPEC_FORMAT!r}", path, "format")
+    name = raw["name"]
+    if not isinstance(name, str) or not name:
+        _fail(f"must be a non-empty string, got {name!r}", path, "name")
+    units = _units(raw["units"], path)
+
+    if not isinstance(raw["cases"], list) or not raw["cases"]:
+        _fail(f"must be a non-empty list of case files, got {raw['cases']!r}", path, "cases")
+    cases = []
+    for i, c in enumerate(raw["cases"]):
+        p = (root / str(c)).resolve()
+        if not p.is_file():
+            _fail(f"no case file at {p}", path, f"cases[{i}]")
+        cases.append(p)
+    if len(set(cases)) != len(cases):
+        _fail("a case file is listed twice", path, "cases")
+
+    methods = raw["methods"]
+    if not isinstance(methods, list) or not methods:
+        _fail(f"must be a non-empty list, got {methods!r}", path, "methods")
+    for i, m in enumerate(methods):
+        if m not in METHODS:
+            _fail(f"unknown method {m!r}; known: {', '.join(METHODS)}", path, f"methods[{i}]")
+    if len(set(methods)) != len(methods):
+        _fail(f"a method is listed twice: {methods}", path, "methods")
+
+    overrides = raw.get("overrides") or {}
+    grid = raw.get("grid") or {}
+    for fld, value in (("overrides", overrides), ("grid", grid)):
+        if not isinstance(value, Mapping):
+            _fail(f"must be a mapping of override keys, got {value!r}", path, fld)
+    grid_c: dict[str, list[Any]] = {}
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            _fail(f"must be a non-empty list of values, got {values!r}", path, f"grid.{key}")
+        ckey = canonical_key(key, path)
+        if ckey in grid_c:
+            _fail("given twice (as an alias and its canonical key)", path, f"grid.{ckey}")
+        grid_c[ckey] = list(values)
+        for v in values:  # each value checked now, not at run time
+            convert_overrides({ckey: v}, units, path)
+    over_c = {canonical_key(k, path): v for k, v in overrides.items()}
+    if len(over_c) != len(overrides):
+        _fail("an override is given twice (as an alias and its canonical key)", path, "overrides")
+    both = sorted(set(over_c) & set(grid_c))
+    if both:
+        _fail(f"{', '.join(both)} is both a common override and a grid axis", path, both[0])
+    convert_overrides(over_c, units, path)
+
+    best = raw.get("best_known")
+    best_path = None if best is None else (root / str(best)).resolve()
+    description = raw.get("description", "")
+    return CampaignSpec(
+        name=name,
+        path=None if path is None else path.resolve(),
+        cases=tuple(cases),
+        methods=tuple(methods),
+        seeds=_seeds(raw["seeds"], path),
+        units=units,
+        overrides=over_c,
+        grid=grid_c,
+        best_known=best_path,
+        description=str(description).strip(),
+    )
