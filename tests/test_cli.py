@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -75,7 +76,8 @@ def test_replay_and_show_call_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyP
     seen = {}
 
     def fake_replay(plan, html=None, **kwargs):  # noqa: ANN001, ANN003, ANN202
-        seen["replay"] = (plan.method, html)
+        # The CLI hands the viewer the file itself, so that the viewer's own checks name it.
+        seen["replay"] = (json.loads(Path(plan).read_text())["method"], html)
         return str(html)
 
     def fake_show(case, q=None, html=None, **kwargs):  # noqa: ANN001, ANN003, ANN202
