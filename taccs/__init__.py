@@ -2,7 +2,24 @@
 
 Implements Xu et al., "Collision-Free Trajectory Planning Optimization Algorithms for Two-Arm Cascade
 Combination System", Mathematics 12 (2024) 2245, on Pinocchio and Coal.
+
+Typical use::
+
+    import taccs
+
+    case = taccs.load_case("configs/case1.yaml")       # obstacles, target, limits, PSO settings (SI)
+    plan = taccs.plan(case, method="bilayer", seed=0)  # certified collision-free motion
+    print(plan.F, plan.min_clearance, plan.min_clearance_pair)
+    plan.to_json("plan.json")
+
+The names below are imported on first use, so ``import taccs`` stays light (no Pinocchio, Coal or
+meshcat until they are needed).
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from taccs.errors import (
     CaseFileError,
@@ -17,6 +34,51 @@ from taccs.errors import (
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    # robot description and kinematics
+    "load_robot": "taccs.kinematics.robot",
+    "Robot": "taccs.kinematics.robot",
+    "Arm": "taccs.kinematics.robot",
+    "frame2_pose": "taccs.kinematics.pose",
+    "frame2_params": "taccs.kinematics.pose",
+    "check_transform": "taccs.kinematics.screws",
+    # cases
+    "load_case": "taccs.case",
+    "Case": "taccs.case",
+    "BoxObstacle": "taccs.obstacles",
+    "CylinderObstacle": "taccs.obstacles",
+    # geometry (Section 3)
+    "Circle": "taccs.geometry.primitives",
+    "Disc": "taccs.geometry.primitives",
+    "Polygon": "taccs.geometry.primitives",
+    "fun_CP": "taccs.geometry.distance",
+    "fun_PP": "taccs.geometry.distance",
+    "fun_DP": "taccs.geometry.distance",
+    "n_edges": "taccs.geometry.envelope",
+    # clearance and reference distances
+    "min_distance": "taccs.collision.clearance",
+    "min_distance_batch": "taccs.collision.clearance",
+    "swept_bound": "taccs.collision.clearance",
+    "ClearanceModel": "taccs.collision.clearance",
+    "exact_distance": "taccs.collision.reference",
+    "exact_distance_batch": "taccs.collision.reference",
+    "self_distance": "taccs.collision.reference",
+    # trajectories and planning
+    "TwoArmTrajectory": "taccs.trajectory.quintic",
+    "min_duration": "taccs.trajectory.quintic",
+    "PSOSettings": "taccs.planning.pso",
+    "pso_minimize": "taccs.planning.pso",
+    "ObjectiveSettings": "taccs.planning.objectives",
+    "plan": "taccs.planning.api",
+    "Plan": "taccs.planning.plan",
+    "PlannerSettings": "taccs.planning.plan",
+    "load_plan": "taccs.planning.plan",
+    "sample_feasible_space": "taccs.planning.feasible_space",
+    "feasible_bounds": "taccs.planning.feasible_space",
+    # campaigns
+    "run_campaign": "taccs.campaign",
+}
+
 __all__ = [
     "CaseFileError",
     "GeometryError",
@@ -27,4 +89,18 @@ __all__ = [
     "UnreachableError",
     "ViewerError",
     "__version__",
+    *_LAZY,
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'taccs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
