@@ -11,9 +11,9 @@ Exits with status 1 if any solution is off by more than --tol (default 1e-9 m / 
 is missing from its solutions (to --q-tol, 1e-9 rad). Near a singularity a pose fixes q only to
 (pose round-off) / sigma_min(J): the FK's own round-off (~3e-16 m) moves the exact IK preimage more than
 1e-9 rad away from the sampled q once sigma_min of the space Jacobian is below ~3e-7 (about 1 sample in
-10^5). Such a sample counts as "ill-conditioned", not missing, if its nearest solution is within
-1e-13 / sigma_min (a ~100x margin over the round-off); the table lists how many there were and their smallest
-sigma_min. --strict-q turns the allowance off.
+10^5). With --allow-ill-conditioned such a sample counts as "ill-conditioned", not missing, if its nearest
+solution is within 1e-13 / sigma_min (a ~100x margin over the round-off); the table lists how many there were
+and their smallest sigma_min. By default the check is strict, as the issue asks.
 
     python scripts/validate_ik.py                  # 10,000 samples, seed 0
     python scripts/validate_ik.py -n 2000 --seed 3 --out results/validate_ik
@@ -76,7 +76,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--q-tol", type=float, default=1e-9, help="sampled q must be among solutions to this [rad]"
     )
-    parser.add_argument("--strict-q", action="store_true", help="no conditioning allowance for the q check")
+    parser.add_argument(
+        "--allow-ill-conditioned",
+        dest="strict_q",
+        action="store_false",
+        help="count a sampled q within 1e-13/sigma_min of a solution as found (near-singular samples)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="folder for validate_ik.json")
     args = parser.parse_args(argv)
 
