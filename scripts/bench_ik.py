@@ -2,7 +2,8 @@
 
 On the same seeded poses (FK of uniform random configurations of one arm), in one run:
   * the batched analytic IK (``Arm.ik_batch``, numpy over the batch, 8 branch slots),
-  * the single-pose analytic IK (``Arm.ik``, one call per pose),
+  * the single-pose analytic IK (``Arm.ik``, scalar Python code, one call per pose) next to EAIK's
+    single-pose call (``IK``, one call per pose) on the same ``--single-samples`` poses,
   * EAIK (PyPI ``eaik``, C++ analytic IK by sub-problem decomposition), built from the same screw axes
     (H = axis directions, P = offsets between points on consecutive axes), batched on 1 and 2 threads,
   * Pinocchio's damped least-squares CLIK as in Pinocchio's documentation (random start, eps 1e-4,
@@ -30,6 +31,7 @@ from taccs.kinematics.ik import angle_distance, wrap_angle
 from taccs.kinematics.robot import FRAME2, FRAME3, Arm, Robot, load_robot
 
 SET_TOL = 1e-6  # rad: two solutions are the same if every joint agrees to this (EAIK's own precision)
+SINGLE_TOL = 1e-12  # rad: the single-pose (scalar) IK must reproduce the batched IK's solutions this well
 
 
 def _best_time(fn, repeat: int) -> tuple[float, object]:
@@ -162,13 +164,18 @@ def main(argv: list[str] | None = None) -> int:
     results["analytic batched"] = _res(t, n, valid.sum(), err, 1.0)
     ours = [qb[i][valid[i]] for i in range(n)]
 
-    # single-pose analytic
+    # single-pose analytic (scalar code), then EAIK's single-pose call on the same poses
     m = min(args.single_samples, n)
-    t, sols = _best_time(lambda: [arm.ik(T[i]) for i in range(m)], max(1, args.repeat // 2))
+    singles = list(T[:m])
+    t, sols = _best_time(lambda: [arm.ik(x) for x in singles], args.repeat)
     flat = np.concatenate(sols)
     err = pose_errors(pin_arm.fk(flat), np.repeat(T[:m], [len(s) for s in sols], axis=0))
     results["analytic single"] = _res(t, m, len(flat), err, 1.0)
-    single_match = all(np.array_equal(sols[i], ours[i]) for i in range(m))
+    single_match = all(
+        sols[i].shape == ours[i].shape
+        and (len(sols[i]) == 0 or np.abs(sols[i] - ours[i]).max() <= SINGLE_TOL)
+        for i in range(m)
+    )
 
     # EAIK
     set_match = None
@@ -178,6 +185,11 @@ def main(argv: list[str] | None = None) -> int:
         eaik = None
         print("eaik not installed (pip install eaik): EAIK column skipped")
     if eaik is not None:
+        t, out = _best_time(lambda: [eaik.IK(x) for x in singles], args.repeat)
+        eq = [wrap_angle(np.asarray(s.Q)[~np.asarray(s.is_LS, dtype=bool)]).reshape(-1, 6) for s in out]
+        flat_e = np.concatenate(eq)
+        err = pose_errors(pin_arm.fk(flat_e), np.repeat(T[:m], [len(s) for s in eq], axis=0))
+        results["EAIK single"] = _res(t, m, len(flat_e), err, 1.0)
         poses = [x for x in T]
         for threads in (1, 2):
             t, out = _best_time(lambda th=threads: eaik.IK_batched(poses, th), args.repeat)
@@ -219,7 +231,13 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['solutions_per_pose']:>9.3f} {r['success_rate']:>8.3f} {r['max_position_error_m']:>12.2e} "
             f"{r['max_rotation_error_rad']:>12.2e} {r['ratio_to_batched']:>10.1f}"
         )
-    print(f"\nsingle-pose IK == batched IK on {m} poses: {single_match}")
+    print(f"\nsingle-pose IK == batched IK (to {SINGLE_TOL:g} rad) on {m} poses: {single_match}")
+    if "EAIK single" in results:
+        ratio = results["analytic single"]["us_per_pose"] / results["EAIK single"]["us_per_pose"]
+        print(
+            f"single pose: analytic {results['analytic single']['us_per_pose']:.2f} us, "
+            f"EAIK {results['EAIK single']['us_per_pose']:.2f} us per call: {ratio:.1f}x EAIK"
+        )
     floors = {}
     if set_match is not None:
         e1 = results["EAIK batched 1 thr"]["us_per_pose"]

@@ -1,9 +1,11 @@
 """Tests of the envelope clearance DI (Eq. 6): envelope, scene, DI against brute force, containment, naming,
 caps, the swept bound.
 
-Oracles: Pinocchio (link poses), the geometry helper's independent kernels (``fun_CP_batch``,
-``fun_DP_batch``, ``fun_PP_batch``, ``cylinder_slices``, ``n_edges``) evaluated on every element x face pair,
-closed forms (boxes at a known gap), and dense sampling of the robot surface (swept bound). The comparison
+Oracles: Pinocchio (part poses at random configurations against the product of exponentials), exhaustive
+enumeration (every element x face pair through the shape-level ``fun_CP_batch``, ``fun_DP_batch``,
+``fun_PP_batch``, whose kernels ``tests/test_distance.py`` checks against sampling and QP oracles: this finds
+errors of the pipeline's culling, containment and bookkeeping), closed forms (boxes at a known gap), and dense
+sampling of the robot surface (swept bound). The comparison
 with Coal's exact distances on >= 10,000 configurations per case is in ``tests/test_reference.py``.
 """
 
@@ -19,9 +21,9 @@ import pytest
 from taccs.case import load_case
 from taccs.collision.clearance import ClearanceModel, min_distance, min_distance_batch, swept_bound
 from taccs.collision.robot_envelope import RobotEnvelope
-from taccs.collision.scene import Scene, prism_edges
+from taccs.collision.scene import Scene
 from taccs.geometry.distance import fun_CP_batch, fun_DP_batch, fun_PP_batch
-from taccs.geometry.envelope import cylinder_slices, n_edges
+from taccs.geometry.envelope import n_edges
 from taccs.obstacles import BoxObstacle, CylinderObstacle
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,7 +32,7 @@ URDF = ROOT / "urdf" / "taccs.urdf"
 
 #: Agreement of two exact computations of the same distance [m].
 EXACT_TOL = 1e-9
-#: Agreement of link poses with Pinocchio.
+#: Agreement of part poses with Pinocchio.
 POSE_TOL = 1e-12
 #: Table A1 / READING.md section 3: parts and the number of leading joints that move them.
 N_MOVING = {
@@ -94,46 +96,44 @@ def test_parts_and_moving_joints_come_from_the_urdf():
 
 
 @pytest.mark.parametrize("h", [0.05, 0.013, 0.4])
-def test_slices_match_the_geometry_helper(h):
+def test_slices_follow_the_spacing_rule(h):
     env = RobotEnvelope(URDF, h)
-    R, p = env.link_poses(np.zeros(12))
     for pi, part in enumerate(env.parts):
         if part.kind != "cylinder":
             continue
-        T = part.T_part_in_link
-        axis = R[0, part.link] @ T[:3, 2]
-        centre = R[0, part.link] @ T[:3, 3] + p[0, part.link]
-        # Same count as the helper's ceil(L / h) + 1, except that a ratio within round-off of an integer
-        # (0.3 m / 0.05 m = 6.000000000000001) does not add a slice: pass the actual spacing, a hair larger.
-        assert round(part.length / part.spacing) == math.ceil(part.length / h - 1e-9)
-        ref = cylinder_slices(
-            centre - axis * part.length / 2,
-            centre + axis * part.length / 2,
-            part.radius,
-            part.spacing * (1 + 1e-9),
-        )
+        T = part.T_part_home
+        ends = T[:3, 3] + np.outer([-part.length / 2, part.length / 2], T[:3, 2])
+        # n + 1 circles, n = ceil(L / h) except that a ratio within round-off of an integer
+        # (0.3 m / 0.05 m = 6.000000000000001) does not add a slice; spacing L / n <= h.
         mine = env.circle_part == pi
-        world = env.circle_centre[mine] @ R[0, part.link].T + p[0, part.link]
-        np.testing.assert_allclose(world, ref.slices.centers, atol=EXACT_TOL)
-        assert part.spacing <= h + 1e-15
-        assert part.spacing == pytest.approx(ref.spacing)
+        n = mine.sum() - 1
+        assert n == max(1, math.ceil(part.length / h - 1e-9))
+        assert part.spacing == pytest.approx(part.length / n, rel=1e-15)
+        assert part.spacing <= h * (1 + 1e-9)
+        centres = env.circle_centre[mine]
+        np.testing.assert_allclose(centres[[0, -1]], ends, atol=EXACT_TOL)
+        np.testing.assert_allclose(
+            np.diff(centres, axis=0), np.broadcast_to((ends[1] - ends[0]) / n, (n, 3)), atol=1e-12
+        )
+        np.testing.assert_allclose(env.circle_normal[mine], np.tile(T[:3, 2], (n + 1, 1)), atol=1e-15)
         assert env.circle_is_end[mine][[0, -1]].all() and not env.circle_is_end[mine][1:-1].any()
         assert (env.disc_part == pi).sum() == 2
 
 
-def test_link_poses_match_pinocchio():
+def test_part_poses_match_pinocchio():
     env = RobotEnvelope(URDF, 0.05)
     model = pin.buildModelFromUrdf(str(URDF))
     data = model.createData()
+    geom = pin.buildGeomFromUrdf(model, str(URDF), pin.COLLISION)
+    gdata = pin.GeometryData(geom)
+    assert list(model.names)[1:] == list(env.robot.joint_names)  # joints in URDF order == q12 order
     q = _random_q(np.random.default_rng(1), 20)
-    R, p = env.link_poses(q)
+    R, p = env.part_poses(q)
     for n in range(len(q)):
-        pin.framesForwardKinematics(model, data, q[n])  # joints in URDF order == q12 order (checked below)
-        for li, name in enumerate(env.link_names):
-            M = data.oMf[model.getFrameId(name)]
-            np.testing.assert_allclose(R[n, li], M.rotation, atol=POSE_TOL)
-            np.testing.assert_allclose(p[n, li], M.translation, atol=POSE_TOL)
-    assert list(model.names)[1:] == env.joint_names
+        pin.updateGeometryPlacements(model, data, geom, gdata, q[n])
+        for i in range(len(env.parts)):
+            np.testing.assert_allclose(R[n, i], gdata.oMg[i].rotation, atol=POSE_TOL)
+            np.testing.assert_allclose(p[n, i], gdata.oMg[i].translation, atol=POSE_TOL)
 
 
 # --------------------------------------------------------------------------------------------------- scene
@@ -143,7 +143,7 @@ def test_prisms_follow_section_3(cases):
     for obs in (*case.obstacles, case.capsule):
         poly = scene.polytopes[scene.index(obs.name)]
         if isinstance(obs, CylinderObstacle):
-            assert poly.n_edges == n_edges(obs.radius, case.epsilon) == prism_edges(obs.radius, case.epsilon)
+            assert poly.n_edges == n_edges(obs.radius, case.epsilon)
             assert 0 < poly.epsilon_actual <= case.epsilon
             # The true cylinder lies inside, every prism vertex within epsilon of it.
             rng = np.random.default_rng(0)
@@ -177,17 +177,18 @@ def _sphere_keep(c, r, ie, jf, fc, fr):
 def _brute_force(model: ClearanceModel, q12: np.ndarray) -> float:
     """Eq. 6 over the element x face pairs with the geometry helper's kernels, plus containment."""
     env, sc = model.env, model.scene
-    R, p = env.link_poses(q12)
+    R, p = env.transforms(q12)
     R, p = R[0], p[0]
-    link = env.part_link
+    k = env.part_n_moving
+    Rp, pp = env.part_poses(q12)
     best = np.inf
     faces, counts = sc.face_verts, sc.face_nverts
     fc = np.array([faces[k, : counts[k]].mean(axis=0) for k in range(len(faces))])
     fr = np.linalg.norm(faces - fc[:, None], axis=2).max(axis=1)
     for kind in ("circle", "disc"):
         part = getattr(env, f"{kind}_part")
-        c = np.einsum("kij,kj->ki", R[link[part]], getattr(env, f"{kind}_centre")) + p[link[part]]
-        n = np.einsum("kij,kj->ki", R[link[part]], getattr(env, f"{kind}_normal"))
+        c = np.einsum("kij,kj->ki", R[k[part]], getattr(env, f"{kind}_centre")) + p[k[part]]
+        n = np.einsum("kij,kj->ki", R[k[part]], getattr(env, f"{kind}_normal"))
         r = getattr(env, f"{kind}_radius")
         ie, jf = np.meshgrid(np.arange(len(c)), np.arange(len(faces)), indexing="ij")
         ie, jf = ie.ravel(), jf.ravel()
@@ -202,9 +203,7 @@ def _brute_force(model: ClearanceModel, q12: np.ndarray) -> float:
             mask = model.allowed[part, o]
             if (np.all(c[mask] @ poly.normals.T <= poly.offsets, axis=1)).any():
                 best = 0.0
-    fv = (
-        np.einsum("kij,kvj->kvi", R[link[env.face_part]], env.face_vertices) + p[link[env.face_part]][:, None]
-    )
+    fv = np.einsum("kij,kvj->kvi", R[k[env.face_part]], env.face_vertices) + p[k[env.face_part]][:, None]
     ie, jf = np.meshgrid(np.arange(len(fv)), np.arange(len(faces)), indexing="ij")
     ie, jf = ie.ravel(), jf.ravel()
     ok = model.allowed[env.face_part[ie], sc.face_obstacle[jf]]
@@ -214,8 +213,7 @@ def _brute_force(model: ClearanceModel, q12: np.ndarray) -> float:
     best = min(best, d.min())
     for pi, part in enumerate(env.parts):  # obstacle vertices inside robot parts
         T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R[part.link], p[part.link]
-        T = T @ part.T_part_in_link
+        T[:3, :3], T[:3, 3] = Rp[0, pi], pp[0, pi]
         for o, poly in enumerate(sc.polytopes):
             if not model.allowed[pi, o]:
                 continue
@@ -337,8 +335,8 @@ def test_swept_bound_bounds_every_surface_point(cases):
     assert radii.shape == (12,) and (radii > 0).all()
     rng = np.random.default_rng(11)
     q = _random_q(rng, 200)
-    R, p = env.link_poses(q)
-    # Rim points of every slice circle and the box corners, in world coordinates.
+    R, p = env.transforms(q)
+    # Rim points of every slice circle and the box corners, in frame 1 at home.
     ang = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     pts, owner = [], []
     for n_vec, c, r, part in zip(
@@ -352,20 +350,18 @@ def test_swept_bound_bounds_every_surface_point(cases):
     pts.append(env.face_vertices.reshape(-1, 3))
     owner += list(np.repeat(env.face_part, 4))
     pts, owner = np.concatenate(pts), np.array(owner)
-    link = env.part_link[owner]
-    world = np.einsum("nkij,kj->nki", R[:, link], pts) + p[:, link]
-    for li, qi in enumerate(env._link_q):
-        if qi < 0:
-            continue
-        moved = env.part_n_moving[owner] > qi
-        a = R[:, li] @ env._link_axis[li]
-        rel = world[:, moved] - p[:, li, None]
+    k = env.part_n_moving[owner]
+    world = np.einsum("nkij,kj->nki", R[:, k], pts) + p[:, k]
+    for qi in range(12):
+        # Joint qi's axis is moved by the joints before it: T_qi maps its home axis and origin.
+        moved = k > qi
+        a = R[:, qi] @ env.joint_axis0[qi]
+        o = R[:, qi] @ env.joint_origin0[qi] + p[:, qi]
+        rel = world[:, moved] - o[:, None]
         dist = np.linalg.norm(rel - np.einsum("nk,ni->nki", np.einsum("nki,ni->nk", rel, a), a), axis=2)
         assert dist.max() <= radii[qi] + 1e-12, f"joint {qi + 1}"
     # Displacement along joint-space segments.
     qb = q + rng.uniform(-0.3, 0.3, q.shape)
-    Rb, pb = env.link_poses(qb)
-    moved = np.linalg.norm(np.einsum("nkij,kj->nki", Rb[:, link], pts) + pb[:, link] - world, axis=2).max(
-        axis=1
-    )
+    Rb, pb = env.transforms(qb)
+    moved = np.linalg.norm(np.einsum("nkij,kj->nki", Rb[:, k], pts) + pb[:, k] - world, axis=2).max(axis=1)
     assert (moved <= np.abs(qb - q) @ radii + 1e-12).all()

@@ -1,7 +1,11 @@
-"""Tests of the private hot-path kernels of the clearance DI against the geometry helper's independent ones.
+"""Tests of the batched distance kernels of the clearance hot path (:mod:`taccs.geometry.kernels`) at batch
+scale, with parallel and padded cases mixed in.
 
-Oracles: ``taccs.geometry.distance`` (``fun_CP_batch``, ``fun_DP_batch``, ``fun_PP_batch``), written apart
-from ``taccs.collision._kernels``, and dense sampling for the circle-segment distance.
+Oracles, all independent of the kernels: dense sampling of the circle (or segment) parameter against closed
+forms for a point (point-circle, point-disc) and an independent 2D point-polygon distance; the polynomial
+built from known roots (quartic). Every reported distance must also be achieved by its two reported points,
+which must lie on their shapes, so it can never be below the true distance. The exact agreement with polished
+oracles, pair by pair, is in ``tests/test_distance.py``.
 """
 
 from __future__ import annotations
@@ -10,13 +14,15 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from taccs.collision import _kernels as K
+from taccs.geometry import kernels as K
 from taccs.geometry.distance import fun_CP_batch, fun_DP_batch, fun_PP_batch
 
-#: Agreement of two exact computations [m].
+#: Agreement of two exact computations, and of reported points with their shapes [m].
 EXACT_TOL = 1e-9
 #: Pairs per hypothesis example.
 BATCH = 64
+#: Samples of the circle's angle; a sampled point lies within R pi / N_ANGLES of any circle point.
+N_ANGLES = 2048
 
 
 def _circles(rng: np.random.Generator, m: int):
@@ -29,46 +35,66 @@ def _circles(rng: np.random.Generator, m: int):
 
 
 def _polygons(rng: np.random.Generator, m: int, k: int):
-    """Regular-ish convex k-gons, counter-clockwise about their normals; (m, k, 3), normals, offsets."""
+    """Convex k-gons, counter-clockwise about their normals; (m, k, 3) and normals (m, 3)."""
     centre = rng.normal(size=(m, 3)) * 0.5
     nrm = rng.normal(size=(m, 3))
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     nrm[: m // 4] = [0.0, 0.0, 1.0]
-    u = K.cross(nrm, np.tile([0.3, 0.5, 0.7], (m, 1)))
+    u = np.cross(nrm, [0.3, 0.5, 0.7])
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    w = K.cross(nrm, u)
+    w = np.cross(nrm, u)
     ang = np.sort(rng.uniform(0, 2 * np.pi, (m, k)), axis=1)
+    ang[:, 0] = np.minimum(ang[:, 0], ang[:, 1] - 1e-3)
     rad = rng.uniform(0.05, 0.8, (m, 1))
     verts = centre[:, None] + rad[:, :, None] * (
         np.cos(ang)[:, :, None] * u[:, None] + np.sin(ang)[:, :, None] * w[:, None]
     )
-    return verts, nrm, np.einsum("mi,mi->m", nrm, centre)
+    return verts, nrm
 
 
-def _fun_cp(c, n, r, verts, nrm, off):
-    """fun_CP from the private kernels: the face interior, else the edges."""
-    m, k = verts.shape[:2]
-    d, _, _ = K.circle_polygon_interior(c, n, r, verts, nrm, off)
-    a = verts.reshape(-1, 3)
-    b = np.roll(verts, -1, axis=1).reshape(-1, 3)
-    de, _, _ = K.circle_segment(np.repeat(c, k, 0), np.repeat(n, k, 0), np.repeat(r, k), a, b)
-    return np.minimum(d, de.reshape(m, k).min(axis=1))
+def _circle_samples(c, n, r):
+    """(m, N_ANGLES, 3) points on each circle."""
+    u = np.cross(n, [0.3, 0.5, 0.7])
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = np.cross(n, u)
+    t = np.linspace(0, 2 * np.pi, N_ANGLES, endpoint=False)
+    return c[:, None] + r[:, None, None] * (np.cos(t)[:, None] * u[:, None] + np.sin(t)[:, None] * w[:, None])
 
 
-@settings(max_examples=25, deadline=None)
+def _point_polygon_oracle(x, verts, nrm):
+    """Distance of points x (m, S, 3) to polygons (m, k, 3) of normal nrm: in-plane 2D edge distances."""
+    h = np.einsum("msi,mi->ms", x - verts[:, None, 0], nrm)
+    xp = x - h[..., None] * nrm[:, None]
+    best = np.full(h.shape, np.inf)
+    inside = np.ones(h.shape, bool)
+    k = verts.shape[1]
+    for i in range(k):
+        a, b = verts[:, i][:, None], verts[:, (i + 1) % k][:, None]
+        e = b - a
+        inside &= np.einsum("msi,mi->ms", np.cross(e, xp - a), nrm) >= 0
+        s = np.clip(np.einsum("msi,msi->ms", xp - a, np.broadcast_to(e, xp.shape)) / np.sum(e * e, -1), 0, 1)
+        best = np.minimum(best, np.linalg.norm(xp - a - s[..., None] * e, axis=-1))
+    return np.hypot(h, np.where(inside, 0.0, best))
+
+
+def _on_polygon(y, verts, nrm):
+    return _point_polygon_oracle(y[:, None], verts, nrm)[:, 0]
+
+
+@settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(3, 9))
-def test_circle_polygon_matches_fun_cp(seed, k):
+def test_fun_cp_batch_is_bracketed_by_sampling(seed, k):
     rng = np.random.default_rng(seed)
     c, n, r = _circles(rng, BATCH)
-    verts, nrm, off = _polygons(rng, BATCH, k)
-    ref, _, _ = fun_CP_batch(c, n, r, verts)
-    np.testing.assert_allclose(_fun_cp(c, n, r, verts, nrm, off), ref, atol=EXACT_TOL)
-    # The half-plane variant used on the hot path gives the same interior distances.
-    en = K.cross(nrm[:, None, :], np.roll(verts, -1, axis=1) - verts)
-    ec = np.einsum("mvi,mvi->mv", en, verts)
-    d1, _, _ = K.circle_polygon_interior(c, n, r, verts, nrm, off)
-    d2, _, _ = K.circle_face_interior(c, n, r, nrm, off, en, ec)
-    np.testing.assert_allclose(d1, d2, atol=EXACT_TOL)
+    verts, nrm = _polygons(rng, BATCH, k)
+    d, x, y = fun_CP_batch(c, n, r, verts)
+    np.testing.assert_allclose(np.linalg.norm(x - y, axis=1), d, atol=EXACT_TOL)
+    np.testing.assert_allclose(np.linalg.norm(x - c, axis=1), r, atol=EXACT_TOL)
+    np.testing.assert_allclose(np.einsum("mi,mi->m", x - c, n), 0.0, atol=EXACT_TOL)
+    assert (_on_polygon(y, verts, nrm) <= EXACT_TOL).all()
+    sampled = _point_polygon_oracle(_circle_samples(c, n, r), verts, nrm).min(axis=1)
+    assert (d <= sampled + EXACT_TOL).all()
+    assert (sampled - d <= r * np.pi / N_ANGLES + EXACT_TOL).all()
 
 
 @settings(max_examples=25, deadline=None)
@@ -78,6 +104,7 @@ def test_circle_segment_is_exact(seed):
     c, n, r = _circles(rng, BATCH)
     a = rng.normal(size=(BATCH, 3)) * 0.5
     b = a + rng.normal(size=(BATCH, 3)) * rng.uniform(0.01, 3.0, (BATCH, 1))
+    b[:4] = a[:4] + n[:4] * rng.uniform(0.1, 1.0, (4, 1))  # along the axis direction
     d, x, y = K.circle_segment(c, n, r, a, b)
     np.testing.assert_allclose(np.linalg.norm(x - y, axis=1), d, atol=EXACT_TOL)
     np.testing.assert_allclose(np.linalg.norm(x - c, axis=1), r, atol=EXACT_TOL)
@@ -92,33 +119,42 @@ def test_circle_segment_is_exact(seed):
     assert (sampled - d <= 2e-3).all()  # and sampling (grid <= 2.3 mm along the segment) comes close
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(3, 8))
-def test_disc_and_polygon_terms_match(seed, k):
+def test_disc_and_polygon_pairs_are_bracketed(seed, k):
     rng = np.random.default_rng(seed)
     c, n, r = _circles(rng, BATCH)
-    verts, nrm, off = _polygons(rng, BATCH, k)
-    # Disc = rim circle, face vertices against the disc, face edges piercing it.
-    rim = _fun_cp(c, n, r, verts, nrm, off)
-    dv, _ = K.point_disc(verts.reshape(-1, 3), np.repeat(c, k, 0), np.repeat(n, k, 0), np.repeat(r, k))
-    cross, xc = K.segment_crosses_plane(
-        verts.reshape(-1, 3),
-        np.roll(verts, -1, axis=1).reshape(-1, 3),
-        np.repeat(c, k, 0),
-        np.repeat(n, k, 0),
-    )
-    pierce = cross & (np.linalg.norm(xc - np.repeat(c, k, 0), axis=1) <= np.repeat(r, k))
-    disc = np.minimum(
-        rim, np.minimum(dv.reshape(-1, k).min(1), np.where(pierce, 0.0, np.inf).reshape(-1, k).min(1))
-    )
-    ref, _, _ = fun_DP_batch(c, n, r, verts)
-    np.testing.assert_allclose(disc, ref, atol=EXACT_TOL)
-    # Polygon against polygon.
-    v2, n2, o2 = _polygons(rng, BATCH, 4)
-    d, x, y = K.polygon_polygon(v2, n2, o2, verts, nrm, off)
-    ref, _, _ = fun_PP_batch(v2, None, verts, None)
-    np.testing.assert_allclose(d, ref, atol=EXACT_TOL)
+    verts, nrm = _polygons(rng, BATCH, k)
+    # Disc: at most the rim's distance, at least the sampled disc (rim rings and centre) minus the grid.
+    d, x, y = fun_DP_batch(c, n, r, verts)
+    rim, _, _ = fun_CP_batch(c, n, r, verts)
+    assert (d <= rim + 1e-15).all()
     np.testing.assert_allclose(np.linalg.norm(x - y, axis=1), d, atol=EXACT_TOL)
+    wx = x - c
+    hx = np.einsum("mi,mi->m", wx, n)
+    assert (np.abs(hx) <= EXACT_TOL).all() and (np.linalg.norm(wx, axis=1) <= r + EXACT_TOL).all()
+    assert (_on_polygon(y, verts, nrm) <= EXACT_TOL).all()
+    # A closest pair has a point on the rim or on a polygon edge (both shapes convex and planar).
+    t = np.linspace(0, 1, 400)
+    edge_pts = verts[:, :, None] + t[None, None, :, None] * (np.roll(verts, -1, 1) - verts)[:, :, None]
+    edge_pts = edge_pts.reshape(BATCH, -1, 3)
+    w = edge_pts - c[:, None]
+    h = np.einsum("msi,mi->ms", w, n)
+    rho = np.linalg.norm(w - h[..., None] * n[:, None], axis=2)
+    to_disc = np.hypot(h, np.maximum(rho - r[:, None], 0.0)).min(axis=1)
+    sampled = np.minimum(_point_polygon_oracle(_circle_samples(c, n, r), verts, nrm).min(axis=1), to_disc)
+    assert (d <= sampled + EXACT_TOL).all()
+    assert (sampled - d <= r * np.pi / N_ANGLES + 2e-3).all()  # edge grid <= 4 mm
+    # Polygon against polygon: achieved by points on both; no vertex or sampled edge point is nearer.
+    v2, n2 = _polygons(rng, BATCH, 4)
+    d, x, y = fun_PP_batch(v2, None, verts, None)
+    np.testing.assert_allclose(np.linalg.norm(x - y, axis=1), d, atol=EXACT_TOL)
+    assert (_on_polygon(x, v2, n2) <= EXACT_TOL).all() and (_on_polygon(y, verts, nrm) <= EXACT_TOL).all()
+    edge_pts = (v2[:, :, None] + t[None, None, :, None] * (np.roll(v2, -1, 1) - v2)[:, :, None]).reshape(
+        BATCH, -1, 3
+    )
+    sampled = _point_polygon_oracle(edge_pts, verts, nrm).min(axis=1)
+    assert (d <= sampled + EXACT_TOL).all()
 
 
 def test_quartic_roots():

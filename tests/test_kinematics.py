@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from taccs.errors import InvalidTransformError, RobotDescriptionError
-from taccs.kinematics.ik import angle_distance, arm_geometry, wrap_angle
+from taccs.kinematics.ik import angle_distance, arm_geometry, dedupe_solutions, ik, wrap_angle
 from taccs.kinematics.pose import frame2_params, frame2_pose
 from taccs.kinematics.robot import Arm, load_robot
 from taccs.kinematics.screws import (
@@ -31,8 +31,11 @@ from taccs.kinematics.subproblems import subproblem1, subproblem2, subproblem2_o
 
 POSE_TOL = 1e-9  # m and rad: every IK solution must reproduce its pose this well
 Q_TOL = 1e-9  # rad: the sampled configuration must be among the solutions this well
+POSE_ROUNDOFF = 1e-13  # m / rad: bound on the FK round-off that moves the IK preimage (x 1/sigma_min)
 FK_TOL = 1e-12  # m: screw FK vs Pinocchio
 N_ROUND_TRIP = 2500
+N_SINGLE = 2000  # poses per arm and limit set: single-pose IK vs batched IK
+SINGLE_TOL = 1e-12  # rad: the two paths share every intermediate value; only atan2 may differ by an ulp
 
 # READING.md Section 2: (axis, height of a point on it [mm]) of J1-J6 at home, in frame 1.
 Z, Y = (0.0, 0.0, 1.0), (0.0, 1.0, 0.0)
@@ -173,6 +176,65 @@ def test_invalid_transform_raises_value_error(robot, mutate, match):
         check_transform(bad)
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.eye(3),
+        np.full((4, 4), np.inf),
+        np.diag([1.0, 1.0, 1.0 + 2e-9, 1.0]),
+        np.diag([1.0, -1.0, -1.0, 1.0]) @ np.diag([1.0, 1.0, -1.0, 1.0]),
+        np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1e-8, 1]]),
+        np.tile(np.eye(4), (2, 1, 1)),
+        [["a"] * 4] * 4,
+    ],
+)
+def test_single_pose_ik_error_messages_unchanged(robot, bad):
+    """The scalar SE(3) check hands every failure to check_transform: the same messages as before."""
+    with pytest.raises(InvalidTransformError) as ref:
+        T = check_transform(bad, "T_ee_in_base")
+        if T.shape != (4, 4):
+            raise InvalidTransformError(
+                f"T_ee_in_base must have shape (4, 4) for a single pose, got {T.shape}; use ik_batch"
+            )
+    for call in (robot.arm1.ik, lambda T: ik(robot.arm2.geometry, T, robot.arm2.lower, robot.arm2.upper)):
+        with pytest.raises(InvalidTransformError) as got:
+            call(bad)
+        assert str(got.value) == str(ref.value)
+    good = robot.arm1.fk(np.full(6, 0.2))
+    for args, name in (((bad, good), "T_2_in_1"), ((good, bad), "T_3_in_1")):
+        with pytest.raises(InvalidTransformError) as got:
+            robot.ik(*args)
+        assert str(got.value) == str(ref.value).replace("T_ee_in_base", name)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.integers(0, 15),
+    st.floats(-3e-9, 3e-9, allow_nan=False),
+    st.sampled_from([0.0, 0.3, -2.0]),
+)
+def test_scalar_se3_check_agrees_with_check_transform(robot, entry, delta, angle):
+    """Perturbations near the 1e-9 tolerance: the single-pose IK refuses exactly what check_transform does."""
+    T = robot.arm1.fk(np.array([angle, 0.1, -0.2, 0.3, angle, 0.5]))
+    T.flat[entry] += delta
+    try:
+        check_transform(T)
+    except InvalidTransformError:
+        with pytest.raises(InvalidTransformError):
+            robot.arm1.ik(T)
+    else:
+        robot.arm1.ik(T)
+
+
+def test_single_pose_ik_accepts_array_likes(robot):
+    T = robot.arm1.fk(np.array([0.1, -0.4, 0.9, 0.2, 0.7, -1.0]))
+    ref = robot.arm1.ik(T)
+    assert len(ref) == 8
+    for other in (T.tolist(), tuple(map(tuple, T)), np.asfortranarray(T), np.stack([T, T], axis=-1)[..., 1]):
+        np.testing.assert_array_equal(robot.arm1.ik(other), ref)
+    np.testing.assert_array_equal(robot.arm1.ik(np.eye(4, dtype=int)), robot.arm1.ik(np.eye(4)))
+
+
 def test_invalid_batch_names_index():
     T = np.tile(np.eye(4), (3, 1, 1))
     T[2, 0, 0] = 2.0
@@ -205,18 +267,67 @@ def test_ik_round_trip_against_pinocchio(robot, arm):
     assert np.bincount(valid.sum(axis=1), minlength=9)[8] > 0.99 * N_ROUND_TRIP
 
 
+def _batched_sets(a: Arm, T: np.ndarray) -> list[np.ndarray]:
+    """The batched IK's solution sets of poses (N, 4, 4), de-duplicated as the single-pose IK reports them."""
+    q, valid = a.ik_batch(T)
+    assert np.isnan(q[~valid]).all()
+    return [dedupe_solutions(q[i][valid[i]]) for i in range(len(T))]
+
+
+def _assert_same_sets(single: np.ndarray, batched: np.ndarray) -> None:
+    """Same solutions in the same order, to SINGLE_TOL."""
+    assert single.shape == batched.shape
+    if len(single):
+        assert np.abs(single - batched).max() <= SINGLE_TOL
+
+
+def _limited(a: Arm, half_range: float) -> Arm:
+    return Arm.from_screws(
+        a.name, a.screws, a.home, lower=np.full(6, -half_range), upper=np.full(6, half_range)
+    )
+
+
 @pytest.mark.parametrize("arm", ["arm1", "arm2"])
-def test_batched_ik_equals_single(robot, arm):
+@pytest.mark.parametrize("half_range", [np.pi, 2.0])
+def test_single_pose_ik_equals_batched(robot, arm, half_range):
+    """The scalar single-pose IK returns the batched IK's sets (same order) on >= 2,000 random poses."""
+    a = _limited(getattr(robot, arm), half_range)
+    rng = np.random.default_rng(13 if arm == "arm1" else 14)
+    T = a.fk(rng.uniform(-np.pi, np.pi, (N_SINGLE, 6)))
+    counts = []
+    for Ti, b in zip(T, _batched_sets(a, T), strict=True):
+        single = a.ik(Ti)
+        _assert_same_sets(single, b)
+        counts.append(len(single))
+    counts = np.bincount(counts, minlength=9)
+    if half_range == np.pi:
+        assert counts[8] > 0.99 * N_SINGLE
+    else:
+        assert counts[0] > 0 and counts[1:8].sum() > 0, "the limits must cut some branches"
+    # the module-level function with explicit limits is the same path
+    np.testing.assert_array_equal(ik(a.geometry, T[0], a.lower, a.upper), a.ik(T[0]))
+
+
+def _special_q(rng: np.random.Generator) -> np.ndarray:
+    """Random q with some joints at singular or branch-boundary values."""
+    special = np.array([0.0, np.pi / 2, -np.pi / 2, np.pi, 1e-7, 2e-7, 1e-12, 1e-9])
+    q = rng.uniform(-np.pi, np.pi, 6)
+    mask = rng.random(6) < 0.5
+    q[mask] = rng.choice(special, mask.sum())
+    return q
+
+
+@pytest.mark.parametrize("arm", ["arm1", "arm2"])
+def test_single_pose_ik_equals_batched_at_singular_poses(robot, arm):
     a = getattr(robot, arm)
-    rng = np.random.default_rng(12)
-    q = rng.uniform(-np.pi, np.pi, (40, 6))
-    T = a.fk(q)
-    sols, valid = a.ik_batch(T)
-    assert np.isnan(sols[~valid]).all()
-    for i in range(len(q)):
-        single = a.ik(T[i])
-        assert single.shape == (valid[i].sum(), 6)
-        np.testing.assert_array_equal(single, sols[i][valid[i]])
+    rng = np.random.default_rng(15)
+    qs = [_special_q(rng) for _ in range(1000)]
+    qs += [np.array([0.4, -0.7, 1.1, 0.9, q5, -0.5]) for q5 in (0.0, np.pi, 1e-13, 1e-12, 3e-12)]
+    qs += [_shoulder_singular_q(a, q3) for q3 in (1.0, -2.0, 0.0)]
+    qs += [np.array([0.3, 0.5, 0.0, -0.4, 1.0, 2.0]), np.zeros(6)]
+    T = a.fk(np.array(qs))
+    for Ti, b in zip(T, _batched_sets(a, T), strict=True):
+        _assert_same_sets(a.ik(Ti), b)
 
 
 def _assert_all_reproduce(robot, arm, sols, T):
@@ -285,6 +396,12 @@ def test_unreachable_poses_are_empty(robot, arm):
     assert a.ik(near).shape == (0, 6)
     q, valid = a.ik_batch(np.stack([far, near]))
     assert not valid.any() and np.isnan(q).all()
+    # just out of reach along the stretched arm: the elbow test of both paths refuses it
+    T = a.fk(np.array([0.3, 0.5, 0.0, -0.4, 1.0, 2.0]))
+    reach = T[:3, 3] - a.geometry.shoulder
+    T[:3, 3] += 1e-6 * reach / np.linalg.norm(reach)
+    assert a.ik(T).shape == (0, 6)
+    assert not a.ik_batch(T)[1].any()
 
 
 def test_joint_limits_filter_solutions(robot):
@@ -300,6 +417,7 @@ def test_joint_limits_filter_solutions(robot):
     st.lists(st.floats(-np.pi, np.pi, allow_nan=False), min_size=6, max_size=6),
     st.sampled_from(["arm1", "arm2"]),
 )
+@example(q=[0.0, 0.0, 6.103515625e-05, 1.0, 0.0078125, 0.0], arm="arm1")  # near-stretched elbow and wrist
 def test_hypothesis_round_trip(robot, q, arm):
     a = getattr(robot, arm)
     q = np.array(q)
@@ -307,9 +425,12 @@ def test_hypothesis_round_trip(robot, q, arm):
     sols = a.ik(T)
     pos_err, rot_err = _pose_error(a.fk(sols), np.broadcast_to(T, (len(sols), 4, 4)))
     assert pos_err < POSE_TOL and rot_err < POSE_TOL
-    # exactly singular draws (hypothesis likes 0 and pi) are only reproduced, not recovered
-    if abs(np.sin(q[4])) > 1e-6 and abs(np.sin(q[2])) > 1e-6 and abs(q[1]) + abs(q[2]) > 1e-6:
-        assert _contains(sols, q)
+    # A pose fixes q only to (pose round-off) / sigma_min(J): near-singular draws (hypothesis likes 0, pi and
+    # tiny angles; e.g. q3 = 6e-5 with q5 = 0.008 has sigma_min = 5e-7) are recovered to that, exactly
+    # singular ones (sigma_min ~ 0) only reproduced.
+    sigma_min = np.linalg.svd(space_jacobian(a.screws, q), compute_uv=False)[-1]
+    if sigma_min > 1e-9:
+        assert _contains(sols, q, tol=max(Q_TOL, POSE_ROUNDOFF / sigma_min))
 
 
 def test_wrap_angle():
@@ -336,9 +457,9 @@ def test_taccs_ik_round_trip(robot):
     for Ts, Tt in ((T2s, T2[idx[0]][::37]), (T3s, T3[idx[0]][::37])):
         pe, re = _pose_error(Ts, Tt)
         assert pe < POSE_TOL and re < POSE_TOL
-    for i in range(5):
+    for i in range(len(q12)):
         single = robot.ik(T2[i], T3[i])
-        np.testing.assert_array_equal(single, qb[i][valid[i]])
+        _assert_same_sets(single, qb[i][valid[i]])
         assert _contains(single, q12[i])
 
 

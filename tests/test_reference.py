@@ -23,6 +23,7 @@ from taccs.collision.reference import (
     exact_distance_batch,
     reference_model,
     self_distance,
+    self_distance_pairs,
 )
 from taccs.collision.scene import Scene
 from taccs.kinematics.pose import frame2_pose
@@ -121,12 +122,20 @@ def test_self_distance(cases):
     # Against coal.distance called pair by pair on Pinocchio's placements.
     rng = np.random.default_rng(5)
     hits = 0
-    for q in rng.uniform(-np.pi, np.pi, (15, 12)):
+    qs = rng.uniform(-np.pi, np.pi, (15, 12))
+    per_pair, names = self_distance_pairs(case, qs)
+    assert names == ref.self_pairs and per_pair.shape == (15, len(names))
+    moving = dict(zip(ref.part_names, ref._part_moving, strict=True))
+    assert [tuple(m) for m in ref.self_pair_moving] == [
+        tuple(sorted((moving[a], moving[b]))) for a, b in names
+    ]
+    for q, row in zip(qs, per_pair, strict=True):
         res = self_distance(case, q)
         data = ref.model.createData()
         gdata = pin.GeometryData(ref.geom)
         pin.updateGeometryPlacements(ref.model, data, ref.geom, gdata, q)
         best = np.inf
+        pairs_seen = []
         index = {name: i for i, name in enumerate(ref.part_names)}
         for a, b in ref.self_pairs:
             ia, ib = index[a], index[b]
@@ -140,7 +149,10 @@ def test_self_distance(cases):
                 out,
             )
             best = min(best, max(out.min_distance, 0.0))
+            assert row[len(pairs_seen)] == pytest.approx(max(out.min_distance, 0.0), abs=COAL_TOL)
+            pairs_seen.append((a, b))
         assert res.distance == pytest.approx(best, abs=COAL_TOL)
+        assert row.min() == pytest.approx(res.distance, abs=COAL_TOL)
         hits += res.distance == 0.0
     assert hits > 0  # random configurations do fold the robot onto itself
 

@@ -1,15 +1,18 @@
 """Private: the batched evaluation of Eq. 6 behind :class:`taccs.collision.clearance.ClearanceModel`.
 
-Phases (each vectorised over every surviving pair of every configuration):
+Phases (each vectorised over every surviving pair of every configuration). The distances are those of
+:mod:`taccs.geometry.kernels`, the kernels behind the public ``fun_CP`` / ``fun_DP`` / ``fun_PP``; all
+per-case tables (element arrays in frame 1 at home, the checked part x obstacle pairs, face half-planes) are
+built once by the :class:`~taccs.collision.clearance.ClearanceModel`, so a call validates nothing.
 
-1. Broad phase: bounding capsules of robot parts x obstacles (N, P, O); an upper bound U of DI per
-   configuration.
+1. Broad phase: bounding capsules of robot parts x obstacles; an upper bound U of DI per configuration from
+   its pair of closest capsules (large batches first cut the pairs with bounding spheres).
 2. Containment: element centres inside obstacle polytopes, obstacle vertices inside robot parts. A
    configuration with a containment is in collision (DI = lower bound = 0) and leaves the pipeline.
 3. Element x face pairs that can see each other and are not already farther than U: the closest point to a
    face's interior (exact when it projects into the face), robot box faces against faces (``fun_PP``);
    U shrinks.
-4. Circles against face edges (the quartic of :func:`~taccs.collision._kernels.circle_segment`), disc
+4. Circles against face edges (the quartic of :func:`~taccs.geometry.kernels.circle_segment`), disc
    interiors against face vertices and edges.
 
 Culling rule (see :mod:`taccs.collision.clearance`): skip only what has ``lower bound - h/2 > U``.
@@ -20,12 +23,20 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from taccs.collision import _kernels as K
+from taccs.geometry import kernels as K
 
 #: Added to U before culling, so round-off cannot cull the pair that attains U [m].
 CULL_TOL = 1e-9
 #: Subtracted from the sphere-capsule lower bounds of the broad phase, for their round-off [m].
 BROAD_SLACK = 1e-6
+#: Above this many (configuration, part x obstacle) pairs, a call first culls them with bounding spheres
+#: (fewer capsule distances); below it, the capsule distances of all pairs cost less than that step.
+SPHERE_PREFILTER = 2000
+#: Least number of round elements for which the extra tightening of U (:func:`_tighten`) pays for itself;
+#: below it the element x face pairs it would cull cost less than the tightening.
+TIGHTEN_MIN = 256
+#: Corner signs of a box (8, 3).
+_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
 
 
 class Candidates:
@@ -54,10 +65,9 @@ def expand(start: NDArray[np.intp], count: NDArray[np.intp]) -> tuple[NDArray[np
 
 def part_frames(m, R, p, n_idx, p_idx):
     """Rotation (M, 3, 3) and origin (M, 3) of parts ``p_idx`` in configurations ``n_idx``."""
-    link = m.env.part_link[p_idx]
-    Rl, pl = R[n_idx, link], p[n_idx, link]
-    T = m.p_T[p_idx]
-    return Rl @ T[:, :3, :3], pl + np.einsum("mij,mj->mi", Rl, T[:, :3, 3])
+    k = m.p_k[p_idx]
+    Rk = R[n_idx, k]
+    return Rk @ m.p_R0[p_idx], p[n_idx, k] + np.einsum("mij,mj->mi", Rk, m.p_o0[p_idx])
 
 
 def plane_heights(m, oi, x, offsets: bool = True):
@@ -77,41 +87,49 @@ def evaluate(m, q: NDArray[np.float64], cap: float):
     caller reduces them to DI, the lower bound and the pair."""
     env, sc = m.env, m.scene
     n_cfg = q.shape[0]
-    R, p = env.link_poses(q)
-    half_h = env.part_spacing / 2.0
-    # ---- 1. broad phase: part bounding spheres against obstacle capsules (cheap, all pairs), then part
-    # capsules against obstacle capsules for the pairs left.
-    Rg, pg = R[:, env.part_link], p[:, env.part_link]
+    R, p = env.transforms(q)
+    half_h = m.half_h
+    # ---- 1. broad phase: part capsules against obstacle capsules.
+    Rg, pg = R[:, m.p_k], p[:, m.p_k]
     A = K.matvec(Rg, env.part_seg_a) + pg
     B = K.matvec(Rg, env.part_seg_b) + pg
-    mid = 0.5 * (A + B)
-    # Point (sphere centre) to segment by matrix products: |mid - a - t d|^2 = |mid - a|^2 - 2 t (mid - a).d
-    # + t^2 |d|^2, with no (N, P, O, 3) intermediate. Round-off is covered by BROAD_SLACK.
-    rel_d = mid @ m.o_seg_d.T - m.o_seg_ad
-    rel2 = K._dot(mid, mid)[:, :, None] - 2.0 * (mid @ sc.seg_a.T) + m.o_seg_aa
-    t = np.minimum(np.maximum(rel_d * m.o_seg_inv_len2, 0.0), 1.0)
-    gap2 = rel2 - t * (2.0 * rel_d - t * m.o_seg_len2)
-    lb_s = np.sqrt(np.maximum(gap2, 0.0)) - m.p_sphere_r[None, :, None] - sc.seg_radius - BROAD_SLACK
-    lb_s = np.where(m.allowed[None], lb_s, np.inf)
-    flat = np.argmin(lb_s.reshape(n_cfg, -1), axis=1)
-    pi, oi = np.unravel_index(flat, lb_s.shape[1:])
-    rows = np.arange(n_cfg)
-    _, xa, xb = K.segment_segment(A[rows, pi], B[rows, pi], sc.seg_a[oi], sc.seg_b[oi])
-    U = np.minimum(_upper_bound(m, R, p, rows, pi, oi, xa, xb, half_h), cap) + CULL_TOL
-    n_idx, p_idx, o_idx = np.nonzero(lb_s - half_h[None, :, None] <= U[:, None, None])
+    n_pairs = len(m.ap_p)
+    U = np.full(n_cfg, cap + CULL_TOL)
+    if n_cfg * n_pairs > SPHERE_PREFILTER:
+        # Many pairs: first cut them with part bounding spheres against obstacle capsules, at the cap and at a
+        # first upper bound U from each configuration's pair of the least sphere bound. Point (sphere centre)
+        # to segment by matrix products: |mid - a - t d|^2 = |mid - a|^2 - 2 t (mid - a).d + t^2 |d|^2, with
+        # no (N, P, O, 3) intermediate. Round-off is covered by BROAD_SLACK.
+        mid = 0.5 * (A + B)
+        rel_d = mid @ m.o_seg_d.T - m.o_seg_ad
+        rel2 = K.dot(mid, mid)[:, :, None] - 2.0 * (mid @ sc.seg_a.T) + m.o_seg_aa
+        t = np.minimum(np.maximum(rel_d * m.o_seg_inv_len2, 0.0), 1.0)
+        gap2 = rel2 - t * (2.0 * rel_d - t * m.o_seg_len2)
+        lb_s = np.sqrt(np.maximum(gap2, 0.0)) - m.p_sphere_r[None, :, None] - sc.seg_radius - BROAD_SLACK
+        lb_s = lb_s.reshape(n_cfg, -1)[:, m.ap_flat]
+        rows = np.arange(n_cfg)
+        first = np.argmin(lb_s, axis=1)
+        pi, oi = m.ap_p[first], m.ap_o[first]
+        _, xa, xb = K.segment_segment(A[rows, pi], B[rows, pi], sc.seg_a[oi], sc.seg_b[oi])
+        U = np.minimum(_upper_bound(m, R, p, rows, pi, oi, xa, xb, half_h), cap) + CULL_TOL
+        n_idx, a_idx = np.nonzero(lb_s - m.ap_half_h <= U[:, None])
+    else:
+        n_idx = np.repeat(np.arange(n_cfg), n_pairs)
+        a_idx = np.tile(np.arange(n_pairs), n_cfg)
+    p_idx, o_idx = m.ap_p[a_idx], m.ap_o[a_idx]
     ds, xa, xb = K.segment_segment(A[n_idx, p_idx], B[n_idx, p_idx], sc.seg_a[o_idx], sc.seg_b[o_idx])
-    lb = ds - env.part_seg_radius[p_idx] - sc.seg_radius[o_idx]
-    # A second upper bound from each configuration's pair with the closest capsules (often much tighter).
+    lb = ds - m.ap_radii[a_idx]
+    # An upper bound of DI from each configuration's pair with the closest capsules (often much tighter).
     if len(lb):
-        dense = np.full(lb_s.shape, np.inf)
-        dense[n_idx, p_idx, o_idx] = lb
-        where = np.full(lb_s.shape, -1, dtype=np.intp)
-        where[n_idx, p_idx, o_idx] = np.arange(len(lb))
-        first = where.reshape(n_cfg, -1)[rows, np.argmin(dense.reshape(n_cfg, -1), axis=1)]
-        first = first[first >= 0]
-        nf = n_idx[first]
-        ub2 = _upper_bound(m, R, p, nf, p_idx[first], o_idx[first], xa[first], xb[first], half_h)
-        U[nf] = np.minimum(U[nf], ub2 + CULL_TOL)
+        dense = np.full((n_cfg, n_pairs), np.inf)
+        dense[n_idx, a_idx] = lb
+        pos = np.zeros((n_cfg, n_pairs), dtype=np.intp)
+        pos[n_idx, a_idx] = np.arange(len(lb))
+        best = np.argmin(dense, axis=1)
+        rows = np.flatnonzero(np.isfinite(dense[np.arange(n_cfg), best]))
+        j = pos[rows, best[rows]]
+        ub = _upper_bound(m, R, p, rows, p_idx[j], o_idx[j], xa[j], xb[j], half_h)
+        U[rows] = np.minimum(U[rows], ub + CULL_TOL)
     sel = lb - half_h[p_idx] <= U[n_idx]
     n_idx, p_idx, o_idx, lb = n_idx[sel], p_idx[sel], o_idx[sel], lb[sel]
     cands = Candidates()
@@ -157,9 +175,8 @@ def _upper_bound(m, R, p, rows, pi, oi, xa, xb, half_h):
     dirs = np.where((lw > 1e-12)[:, None], w / np.maximum(lw, 1e-12)[:, None], Rp[:, :, 0])
     x = c + m.p_half[pi, 0][:, None] * dirs
     if is_box.any():
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
         b = np.flatnonzero(is_box)
-        pts = pp[b, None] + np.einsum("mij,mkj->mki", Rp[b], corners[None] * m.p_half[pi[b]][:, None, :])
+        pts = pp[b, None] + np.einsum("mij,mkj->mki", Rp[b], _CORNERS[None] * m.p_half[pi[b]][:, None, :])
         x[b] = pts[np.arange(len(b)), np.argmin(np.linalg.norm(pts - xb[b, None], axis=2), axis=1)]
     # Obstacle point: where the ray from an interior point towards x leaves the polytope.
     origin = np.where(m.o_axis_inside[oi][:, None], xb, m.o_centre[oi])
@@ -222,7 +239,7 @@ def _round_setup(m, R, p, n_idx, p_idx, o_idx, half_h, cands):
     if not len(rows):
         return None
     ni, pi, oi = n_idx[rows], p_idx[rows], o_idx[rows]
-    link = m.r_link[eid]
+    link = m.r_k[eid]
     Rl = R[ni, link]
     c = K.matvec(Rl, m.r_centre[eid]) + p[ni, link]
     nrm = K.matvec(Rl, m.r_normal[eid])
@@ -239,8 +256,9 @@ def _round_faces(m, e, U, hit, cands) -> None:
     ni, oi, r, hh, sd = e["ni"], e["oi"], e["r"], e["hh"], e["sd"]
     keep = ~e["inside"] & ~hit[ni] & (sd.max(axis=1) - r - hh <= U[ni])
     cosang = np.nan_to_num(plane_heights(m, oi, e["n"], offsets=False), neginf=0.0)
-    _tighten(m, e, keep, cosang, U)
-    keep &= sd.max(axis=1) - r - hh <= U[ni]
+    if np.count_nonzero(keep) > TIGHTEN_MIN:
+        _tighten(m, e, keep, cosang, U)
+        keep &= sd.max(axis=1) - r - hh <= U[ni]
     # Element x face: the circle's height above the face plane spans sd +- s, s = r sin(angle of the normals).
     s = r[:, None] * np.sqrt(np.maximum(1.0 - cosang * cosang, 0.0))
     plane_lb = np.maximum(np.abs(sd) - s, 0.0)
@@ -251,7 +269,7 @@ def _round_faces(m, e, U, hit, cands) -> None:
         return
     f = m.o_fstart[oi[j]] + fl
     # Distance from the centre to the face polygon >= sqrt(h^2 + (outside distance to an edge line)^2).
-    out = np.max(sc.face_edge_cu[f] - K._dot(sc.face_edge_nu[f], e["c"][j][:, None, :]), axis=1)
+    out = np.max(sc.face_edge_cu[f] - K.dot(sc.face_edge_nu[f], e["c"][j][:, None, :]), axis=1)
     face_lb = np.sqrt(sd[j, fl] ** 2 + np.maximum(out, 0.0) ** 2) - r[j]
     sel = face_lb - hh[j] <= U[ni[j]]
     j, f, fl = j[sel], f[sel], fl[sel]
@@ -327,7 +345,7 @@ def _tighten(m, e, keep, cosang, U) -> None:
     normal = sc.face_normal[f]
     mp = normal - cosang[j, fl][:, None] * n
     lmp = K.norm(mp)
-    u = np.where((lmp > 1e-12)[:, None], mp / np.maximum(lmp, 1e-12)[:, None], K._any_perpendicular(n))
+    u = np.where((lmp > 1e-12)[:, None], mp / np.maximum(lmp, 1e-12)[:, None], K.any_perpendicular(n))
     x = c - r[:, None] * u  # sd > 0 on the most separating face of an element whose centre is outside
     d = np.empty(len(j))
     for sel, width in _size_groups(sc.face_nverts[f]):
@@ -355,7 +373,7 @@ def _face_setup(m, R, p, n_idx, p_idx, o_idx, cands):
     if not len(rows):
         return None
     ni, pi, oi = n_idx[rows], p_idx[rows], o_idx[rows]
-    link = m.f_link[eid]
+    link = m.f_k[eid]
     v = np.einsum("mij,mkj->mki", R[ni, link], m.f_verts[eid]) + p[ni, link][:, None]
     cen = v.mean(axis=1)
     rad = np.linalg.norm(v - cen[:, None], axis=2).max(axis=1)

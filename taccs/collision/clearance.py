@@ -125,7 +125,8 @@ class ClearanceModel:
     """
 
     def __init__(self, case) -> None:
-        self.env = RobotEnvelope(case.robot_path, case.slice_spacing)
+        robot = getattr(case, "robot", None)
+        self.env = RobotEnvelope(case.robot_path if robot is None else robot, case.slice_spacing)
         self.scene = Scene.from_case(case)
         env, sc = self.env, self.scene
         n_parts, n_obs = len(env.parts), len(sc.polytopes)
@@ -144,16 +145,17 @@ class ClearanceModel:
         self.r_is_disc = np.concatenate([np.zeros(keep.sum(), bool), np.ones(len(env.disc_part), bool)])[
             order
         ]
-        self.r_link = env.part_link[self.r_part]
+        self.r_k = env.part_n_moving[self.r_part]
         self.r_start, self.r_count = _ranges(self.r_part, n_parts)
         # Face elements of robot boxes.
         order = np.argsort(env.face_part, kind="stable")
         self.f_part = env.face_part[order]
         self.f_verts = env.face_vertices[order]
-        self.f_link = env.part_link[self.f_part]
+        self.f_k = env.part_n_moving[self.f_part]
         self.f_start, self.f_count = _ranges(self.f_part, n_parts)
-        # Per-part frames for the obstacle-vertex containment test.
-        self.p_T = np.array([p.T_part_in_link for p in env.parts])
+        # Per-part home frames (for the obstacle-vertex containment test) and the joints that move them.
+        self.p_k = env.part_n_moving
+        self.p_R0, self.p_o0 = env.part_R0, env.part_o0
         self.p_is_box = np.array([p.kind == "box" for p in env.parts])
         self.p_n_int = np.array(
             [round(p.length / p.spacing) if p.kind == "cylinder" else 0 for p in env.parts]
@@ -180,6 +182,12 @@ class ClearanceModel:
         self.o_seg_aa = np.einsum("oi,oi->o", sc.seg_a, sc.seg_a)
         self.p_sphere_r = 0.5 * np.linalg.norm(env.part_seg_b - env.part_seg_a, axis=1) + env.part_seg_radius
         self.o_axis_inside = np.array([p.kind == "prism" for p in sc.polytopes])
+        self.half_h = env.part_spacing / 2.0
+        # The part x obstacle pairs that are checked (not the mounted parts against the capsule), flat.
+        self.ap_p, self.ap_o = (a.astype(np.intp) for a in np.nonzero(self.allowed))
+        self.ap_flat = self.ap_p * n_obs + self.ap_o
+        self.ap_radii = env.part_seg_radius[self.ap_p] + sc.seg_radius[self.ap_o]
+        self.ap_half_h = self.half_h[self.ap_p]
         self.part_names = env.part_names
         self.obstacle_names = sc.names
         self._swept: NDArray[np.float64] | None = None
@@ -228,17 +236,8 @@ class ClearanceModel:
 
 def _swept_radii(env: RobotEnvelope) -> NDArray[np.float64]:
     """Per joint j, an upper bound r_j [m] on the distance from joint j's axis of any robot surface point it
-    moves,
-    valid for every configuration (see :func:`swept_bound`)."""
-    R, p = env.link_poses(np.zeros((1, N_JOINTS)))
-    R, p = R[0], p[0]
-    q_of_link = np.array(env._link_q)
-    origin = {int(q_of_link[li]): p[li] for li in range(len(env.link_names)) if q_of_link[li] >= 0}
-    axis = {
-        int(q_of_link[li]): R[li] @ env._link_axis[li]
-        for li in range(len(env.link_names))
-        if q_of_link[li] >= 0
-    }
+    moves, valid for every configuration (see :func:`swept_bound`)."""
+    origin, axis = env.joint_origin0, env.joint_axis0
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
 
     def axis_distance(x: NDArray[np.float64], j: int) -> NDArray[np.float64]:
@@ -247,12 +246,10 @@ def _swept_radii(env: RobotEnvelope) -> NDArray[np.float64]:
 
     radii = np.zeros(N_JOINTS)
     for part in env.parts:
-        k = part.n_moving - 1  # the last joint that moves the part; it is rigid in that joint's link
+        k = part.n_moving - 1  # the last joint that moves the part; it is rigid in that joint's body
         if k < 0:
             continue
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R[part.link], p[part.link]
-        T = T @ part.T_part_in_link
+        T = part.T_part_home
         if part.kind == "box":
             pts = corners * part.size / 2 @ T[:3, :3].T + T[:3, 3]
             far_from_ok = np.linalg.norm(pts - origin[k], axis=1).max()

@@ -21,7 +21,6 @@ the base, and each arm against its own non-neighbouring links.
 from __future__ import annotations
 
 import weakref
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import coal
@@ -30,8 +29,9 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from taccs.collision.clearance import MOUNTED_PARTS, ClearanceBatch, ClearanceResult
-from taccs.collision.robot_envelope import N_JOINTS
+from taccs.collision.robot_envelope import N_JOINTS, robot_geometry
 from taccs.errors import RobotDescriptionError
+from taccs.kinematics.robot import load_robot
 from taccs.obstacles import BoxObstacle, CylinderObstacle
 
 #: Two parts closer than this at home [m] are in contact by construction and not self-checked.
@@ -52,21 +52,6 @@ class SelfDistanceResult:
     pair: tuple[str, str]
     point_a: NDArray[np.float64]
     point_b: NDArray[np.float64]
-
-
-def _collision_names(urdf_path) -> dict[str, str]:
-    """Pinocchio geometry name ``<link>_<i>`` -> the URDF collision name (the part, e.g. ``R5``)."""
-    root = ET.parse(urdf_path).getroot()
-    out = {}
-    for link in root.findall("link"):
-        for i, col in enumerate(link.findall("collision")):
-            name = col.get("name")
-            if not name:
-                raise RobotDescriptionError(
-                    f"URDF {urdf_path}: collision {i} of link {link.get('name')} has no name"
-                )
-            out[f"{link.get('name')}_{i}"] = name
-    return out
 
 
 def _obstacle_geometry(obs) -> tuple[coal.CollisionGeometry, pin.SE3]:
@@ -96,7 +81,9 @@ class ReferenceModel:
 
     def __init__(self, case) -> None:
         path = str(case.robot_path)
-        self.model = pin.buildModelFromUrdf(path)
+        robot = getattr(case, "robot", None)
+        robot = load_robot(case.robot_path) if robot is None else robot
+        self.model = robot.model
         self.data = self.model.createData()
         # q12 is the chain order; Pinocchio's q must be the same (one revolute joint per q entry, in order).
         idx_q = [self.model.joints[j].idx_q for j in range(1, self.model.njoints)]
@@ -105,10 +92,9 @@ class ReferenceModel:
                 f"URDF {path}: expected {N_JOINTS} revolute joints in chain order, "
                 f"got nq = {self.model.nq}, idx_q = {idx_q}"
             )
-        geom = pin.buildGeomFromUrdf(self.model, path, pin.COLLISION)
-        names = _collision_names(path)
+        # The same collision geometry and part names as the envelope (one reader of the URDF).
+        geom, self.part_names, self._part_moving = robot_geometry(robot)
         n_robot = len(geom.geometryObjects)
-        self.part_names = tuple(names[g.name] for g in geom.geometryObjects)
         obstacles = (*case.obstacles, case.capsule)
         self.obstacle_names = tuple(o.name for o in obstacles)
         for obs in obstacles:
@@ -131,6 +117,21 @@ class ReferenceModel:
         self.gdata = pin.GeometryData(geom)
         self._n_robot = n_robot
         self._n_obs_pairs = len(self._obs_pairs)
+        #: For each self pair, how many leading joints of q12 move each of its two parts (smaller first),
+        #: shape (P, 2): only joints ``lo + 1 .. hi`` move one part relative to the other.
+        self.self_pair_moving = np.sort(
+            np.array(
+                [[self._part_moving[a], self._part_moving[b]] for a, b in self._self_pairs], dtype=np.intp
+            ).reshape(-1, 2),
+            axis=1,
+        )
+        # Robot parts and self pairs only, so self-distance queries skip the obstacle pairs.
+        self_geom = pin.GeometryModel()
+        for g in geom.geometryObjects[:n_robot]:
+            self_geom.addGeometryObject(g)
+        for a, b in self._self_pairs:
+            self_geom.addCollisionPair(pin.CollisionPair(a, b))
+        self._self_geom, self._self_gdata = self_geom, pin.GeometryData(self_geom)
 
     def _select_self_pairs(self, geom: pin.GeometryModel, n_robot: int) -> list[tuple[int, int]]:
         """Pairs of robot parts that are neither rigidly joined, nor on joints connected to each other, nor in
@@ -203,6 +204,28 @@ class ReferenceModel:
             for k, (i, j) in enumerate(self._obs_pairs)
         }
 
+    def self_distance_pairs(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Coal distance [m] of every self pair (:attr:`self_pairs`, in that order), 0 where parts overlap.
+
+        Args:
+            q: joint angles [rad], shape (N, 12) or (12,).
+
+        Returns:
+            shape (N, P) or (P,), P = ``len(self_pairs)``.
+        """
+        qa = np.asarray(q, dtype=float)
+        single = qa.ndim == 1
+        qb = np.atleast_2d(qa)
+        if qb.ndim != 2 or qb.shape[1] != N_JOINTS:
+            raise ValueError(f"q must have shape (N, {N_JOINTS}) or ({N_JOINTS},), got {qa.shape}")
+        out = np.empty((qb.shape[0], len(self._self_pairs)))
+        res = self._self_gdata.distanceResults
+        for t, row in enumerate(qb):
+            pin.computeDistances(self.model, self.data, self._self_geom, self._self_gdata, row)
+            out[t] = [r.min_distance for r in res]
+        np.maximum(out, 0.0, out=out)
+        return out[0] if single else out
+
     def self_distance(self, q12: ArrayLike) -> SelfDistanceResult:
         """Least distance between non-adjacent robot parts of one configuration (12,) [rad]."""
         self._compute(_check_q(q12))
@@ -243,3 +266,19 @@ def exact_distance_batch(case, q: ArrayLike) -> ClearanceBatch:
 def self_distance(case, q12: ArrayLike) -> SelfDistanceResult:
     """Least distance between non-adjacent robot parts (both arms, the docking link) of one configuration."""
     return reference_model(case).self_distance(q12)
+
+
+def self_distance_pairs(case, q: ArrayLike) -> tuple[NDArray[np.float64], tuple[tuple[str, str], ...]]:
+    """Coal distance of every checked pair of robot parts (both arms, the docking link), per configuration.
+
+    Args:
+        case: a :class:`~taccs.case.Case`.
+        q: joint angles [rad], shape (N, 12) or (12,).
+
+    Returns:
+        distances [m] of shape (N, P) (or (P,) for one configuration), 0 where two parts overlap, and the P
+        pairs ``(part a, part b)`` in column order (``reference_model(case).self_pairs``; which joints move
+        each pair's parts: ``reference_model(case).self_pair_moving``).
+    """
+    ref = reference_model(case)
+    return ref.self_distance_pairs(q), ref.self_pairs

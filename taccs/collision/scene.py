@@ -1,41 +1,27 @@
 """The obstacle side of the hybrid envelope (Section 3): every obstacle as a convex polytope with named faces.
 
 Box obstacles keep their faces. Cylindrical obstacles and the capsule become circumscribed regular prisms with
-``N_e = ceil(pi / acos(R / (epsilon + R)))`` side faces (Section 3, Fig. 5), so every point of the true
-cylinder lies inside the prism and every prism point lies within ``epsilon_actual = R / cos(pi / N_e) - R <=
-epsilon`` of the cylinder. Distances to a prism therefore never exceed distances to the true cylinder.
+``N_e = ceil(pi / acos(R / (epsilon + R)))`` side faces (Section 3, Fig. 5), built by the one prism builder
+:func:`taccs.geometry.envelope.prism`, so every point of the true cylinder lies inside the prism and every
+prism point lies within ``epsilon_actual = R / cos(pi / N_e) - R <= epsilon`` of the cylinder. Distances to a
+prism therefore never exceed distances to the true cylinder. The faces' in-plane half-planes come from
+:func:`taccs.geometry.kernels.face_half_planes`, the form the clearance kernels take.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from taccs.errors import GeometryError
+from taccs.geometry.envelope import prism
+from taccs.geometry.kernels import face_half_planes
 from taccs.obstacles import BoxObstacle, CylinderObstacle
 
 #: Name of the case's hull in results (``case.capsule.name``).
 CAPSULE = "capsule"
-
-
-def prism_edges(radius: float, epsilon: float) -> int:
-    """Edge count ``N_e = ceil(pi / acos(R / (epsilon + R)))`` of the circumscribed polygon (Section 3).
-
-    Args:
-        radius: circle radius R [m], > 0.
-        epsilon: largest allowed envelope error [m], > 0.
-
-    Returns:
-        N_e >= 3.
-    """
-    if not (radius > 0 and epsilon > 0):
-        raise GeometryError(
-            f"prism_edges needs radius > 0 and epsilon > 0, got R = {radius!r} m, epsilon = {epsilon!r} m"
-        )
-    return max(3, math.ceil(math.pi / math.acos(radius / (epsilon + radius)) - 1e-12))
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,28 +77,22 @@ def box_polytope(box: BoxObstacle) -> Polytope:
 
 
 def cylinder_polytope(cyl: CylinderObstacle, epsilon: float) -> Polytope:
-    """The circumscribed regular prism of a cylindrical obstacle (Section 3, Fig. 5) with error <= epsilon."""
-    n_e = prism_edges(cyl.radius, epsilon)
+    """The circumscribed regular prism of a cylindrical obstacle (Section 3, Fig. 5) with error <= epsilon
+    [m] (:func:`taccs.geometry.envelope.prism`)."""
     p1, p2 = np.asarray(cyl.p1, dtype=float), np.asarray(cyl.p2, dtype=float)
-    axis = (p2 - p1) / np.linalg.norm(p2 - p1)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    w = np.cross(axis, u)
-    r_circ = cyl.radius / math.cos(math.pi / n_e)
-    ang = 2.0 * math.pi * np.arange(n_e) / n_e
-    ring = r_circ * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * w)
-    vertices = np.concatenate([p1 + ring, p2 + ring])
-    idx = np.arange(n_e)
-    # (u, w, axis) is right-handed, so the ring runs counter-clockwise about +axis.
-    faces = [idx[::-1].copy(), idx + n_e]
-    faces += [np.array([k, (k + 1) % n_e, (k + 1) % n_e + n_e, k + n_e]) for k in range(n_e)]
-    mid = ang + math.pi / n_e
-    side_n = np.cos(mid)[:, None] * u + np.sin(mid)[:, None] * w
-    normals = np.concatenate([-axis[None], axis[None], side_n])
-    offsets = np.concatenate([[-axis @ p1, axis @ p2], side_n @ p1 + cyl.radius])
+    pr = prism(p1, p2, cyl.radius, epsilon=epsilon)
     return Polytope(
-        cyl.name, "prism", vertices, tuple(faces), normals, offsets, p1, p2, r_circ, r_circ - cyl.radius, n_e
+        cyl.name,
+        "prism",
+        pr.vertices,
+        pr.faces,
+        pr.normals,
+        pr.offsets,
+        p1,
+        p2,
+        pr.circumradius,
+        pr.epsilon_actual,
+        pr.n_edges,
     )
 
 
@@ -169,11 +149,8 @@ class Scene:
             fv[k, len(loop) :] = loop[-1]
         self.face_verts = fv
         # In-plane inward edge normals of each loop: x (in the face plane) is inside iff edge_n . x >= edge_c.
-        nxt = np.array([[(k + 1) % nv if k < nv else k for k in range(v_max)] for nv in self.face_nverts])
-        # The closing edge is at nv - 1; padding edges have length 0.
-        edges = np.take_along_axis(fv, nxt[:, :, None], axis=1) - fv
-        self.face_edge_n = np.cross(self.face_normal[:, None, :], edges)
-        self.face_edge_c = np.einsum("fvi,fvi->fv", self.face_edge_n, fv)
+        # The closing edge is at nv - 1 (padding repeats the last vertex, so padding edges have length 0).
+        self.face_edge_n, self.face_edge_c = face_half_planes(fv, self.face_normal, self.face_nverts)
         length = np.linalg.norm(self.face_edge_n, axis=2)
         unit = np.where(length > 0, 1.0 / np.where(length > 0, length, 1.0), 0.0)
         self.face_edge_nu = self.face_edge_n * unit[:, :, None]  # unit inward edge normals (0 for padding)

@@ -1,8 +1,11 @@
 """Hybrid geometric envelopes of Section 3 (Fig. 4, Fig. 5): slices of robot cylinders, box faces, and the
 circumscribed prisms that replace cylindrical obstacles.
 
-* Robot cylinder (p1, p2, r, spacing h) -> ``n = ceil(L / h) + 1`` evenly spaced circular edges (both end
-  circles included, so the spacing is L / (n - 1) <= h) and the two end discs.
+* Robot cylinder (p1, p2, r, spacing h) -> ``n + 1`` evenly spaced circular edges, ``n`` =
+  :func:`slice_intervals` ``= max(1, ceil(L / h - SLICE_ROUND_TOL))`` intervals, both end circles included.
+  The actual spacing ``h_act = L / n`` is at most h: a ratio L / h within SLICE_ROUND_TOL above an integer
+  (round-off, as in 0.3 / 0.05 = 6.000000000000001) counts as that integer, so strictly
+  ``h_act <= h (1 + SLICE_ROUND_TOL)``. The certified clearance bound uses h_act. Plus the two end discs.
 * Box (8 vertices, or centre + size + rotation) -> 6 quadrilateral faces, outward normals.
 * Cylindrical obstacle (p1, p2, R, epsilon) -> circumscribed regular N_e-gon prism: N_e rectangular side
   faces and 2 caps, outward normals, N_e = ceil(pi / acos(R / (epsilon + R))) (:func:`n_edges`), so the
@@ -25,7 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from taccs.errors import GeometryError
 from taccs.geometry.primitives import (
@@ -45,6 +48,8 @@ FRAME_PARALLEL_TOL = 1e-6
 MIN_AXIS_LENGTH = 1e-9
 #: Tolerance of the rotation check of box_faces_from_pose.
 ROTATION_TOL = 1e-9
+#: A length-to-spacing ratio this close above an integer counts as that integer (round-off, not length).
+SLICE_ROUND_TOL = 1e-9
 
 #: Faces of a box in the Table A1 vertex order (0-3 bottom, 4-7 top), each wound counter-clockwise seen from
 #: outside when 0-3 run counter-clockwise seen from the top.
@@ -120,14 +125,29 @@ def _axis(p1: ArrayLike, p2: ArrayLike, what: str) -> tuple[Array, Array, float]
     return a, b, length
 
 
+def slice_intervals(length: float, spacing: float) -> int:
+    """Number n of slice intervals of a robot cylinder of ``length`` L [m] for the largest spacing h [m]:
+    ``max(1, ceil(L / h - SLICE_ROUND_TOL))``; the n + 1 circles are ``h_act = L / n <= h`` apart (Fig. 4).
+
+    Raises:
+        GeometryError: a length or spacing that is not positive and finite.
+    """
+    L, h = float(length), float(spacing)
+    if not (np.isfinite(L) and L > 0.0):
+        raise GeometryError(f"cylinder length must be positive, got {length!r}")
+    if not (np.isfinite(h) and h > 0.0):
+        raise GeometryError(f"slice spacing must be positive, got {spacing!r}")
+    return max(1, math.ceil(L / h - SLICE_ROUND_TOL))
+
+
 @dataclass(frozen=True)
 class CylinderEnvelope:
     """Envelope of one robot cylinder (Fig. 4): circular slices and end discs.
 
     Attributes:
-        slices: n circular edges from p1 to p2 (both ends included).
+        slices: n + 1 circular edges from p1 to p2 (both ends included), n = :func:`slice_intervals`.
         end_discs: the discs at p1 and at p2 (in that order).
-        spacing: actual slice spacing L / (n - 1) [m].
+        spacing: actual slice spacing h_act = L / n [m].
     """
 
     slices: CircleBatch
@@ -136,7 +156,8 @@ class CylinderEnvelope:
 
 
 def cylinder_slices(p1: ArrayLike, p2: ArrayLike, radius: float, spacing: float) -> CylinderEnvelope:
-    """Slice a robot cylinder into ``n = ceil(L / h) + 1`` evenly spaced circles plus its 2 end discs.
+    """Slice a robot cylinder into n + 1 evenly spaced circles (n = :func:`slice_intervals`) plus its 2 end
+    discs.
 
     Args:
         p1, p2: (3,) axis end points [m].
@@ -145,17 +166,15 @@ def cylinder_slices(p1: ArrayLike, p2: ArrayLike, radius: float, spacing: float)
     """
     a, b, length = _axis(p1, p2, "cylinder")
     r = _check_radius(radius, "cylinder radius")
-    h = float(spacing)
-    if not np.isfinite(h) or h <= 0.0:
-        raise GeometryError(f"slice spacing must be positive, got {spacing!r}")
-    n = math.ceil(length / h) + 1
-    t = np.linspace(0.0, 1.0, n)
+    n = slice_intervals(length, spacing)
+    t = np.arange(n + 1) / n
     axis = (b - a) / length
     centers = a + t[:, None] * (b - a)
-    normals = np.broadcast_to(axis, (n, 3)).copy()
-    slices = CircleBatch(centers, normals, np.full(n, r))
+    centers[-1] = b
+    normals = np.broadcast_to(axis, (n + 1, 3)).copy()
+    slices = CircleBatch(centers, normals, np.full(n + 1, r))
     discs = CircleBatch(np.stack([a, b]), np.stack([axis, axis]), np.full(2, r))
-    return CylinderEnvelope(slices, discs, length / (n - 1))
+    return CylinderEnvelope(slices, discs, length / n)
 
 
 def box_faces(vertices: ArrayLike, planarity_tol: float = PLANARITY_TOL, name: str = "box") -> PolygonBatch:
@@ -224,14 +243,50 @@ def box_faces_from_pose(
     return box_faces(c + local @ R.T)
 
 
-def prism_faces(
+@dataclass(frozen=True)
+class Prism:
+    """Circumscribed regular N_e-gon prism of a cylinder (Sec. 3, Fig. 5), as a convex polytope.
+
+    Attributes:
+        vertices: (2 N_e, 3) [m]: the ring about p1 (counter-clockwise about p2 - p1, the first vertex on the
+            +x axis of :func:`circle_frame`), then the same ring moved to p2.
+        faces: N_e + 2 vertex-index loops, counter-clockwise seen from outside: side face i between ring
+            vertices i and i + 1 first, then the cap at p1 and the cap at p2.
+        normals: (N_e + 2, 3) outward unit normals; offsets: (N_e + 2,) [m]: inside is ``normals @ x <=
+            offsets``.
+        n_edges: N_e.
+        circumradius: distance of the vertices from the axis, R / cos(pi / N_e) [m].
+        epsilon_actual: largest distance of a prism point from the cylinder, R / cos(pi / N_e) - R [m].
+    """
+
+    vertices: Array
+    faces: tuple[NDArray[np.intp], ...]
+    normals: Array
+    offsets: Array
+    n_edges: int
+    circumradius: float
+    epsilon_actual: float
+
+    def face_batch(self) -> PolygonBatch:
+        """The faces as a :class:`PolygonBatch` padded to max(N_e, 4) vertices (same order as ``faces``)."""
+        ne = self.n_edges
+        k = max(ne, 4)
+        out = np.empty((ne + 2, k, 3))
+        for f, loop in enumerate(self.faces):
+            out[f, : len(loop)] = self.vertices[loop]
+            out[f, len(loop) :] = self.vertices[loop[-1]]
+        counts = np.array([len(loop) for loop in self.faces], dtype=np.intp)
+        return PolygonBatch(out, counts)
+
+
+def prism(
     p1: ArrayLike, p2: ArrayLike, radius: float, epsilon: float | None = None, n: int | None = None
-) -> PolygonBatch:
-    """Circumscribed regular-prism envelope of a cylindrical obstacle (Sec. 3, Fig. 5): N_e sides + 2 caps.
+) -> Prism:
+    """Circumscribed regular-prism envelope of a cylindrical obstacle (Sec. 3, Fig. 5): the one builder of
+    obstacle prisms (the clearance scene and the viewer use it too).
 
     Give either ``epsilon`` [m] (N_e from :func:`n_edges`) or ``n`` (N_e directly, e.g. Table A1's 12).
-    Returns a :class:`PolygonBatch` of N_e + 2 faces padded to max(N_e, 4) vertices: side faces first (face i
-    between polygon vertices i and i + 1), then the cap at p1 and the cap at p2; all normals point outward.
+    Every point of the cylinder lies inside, every prism point within ``epsilon_actual <= epsilon`` of it.
     """
     a, b, _ = _axis(p1, p2, "cylindrical obstacle")
     R = _check_radius(radius, "cylinder radius")
@@ -241,17 +296,25 @@ def prism_faces(
     if ne < 3:
         raise GeometryError(f"a prism needs at least 3 edges, got {ne}")
     axis = b - a
+    frame = circle_frame(axis)
     bottom = circumscribed_polygon(a, axis, R, ne)
-    top = bottom + axis
-    k = max(ne, 4)
-    faces = np.empty((ne + 2, k, 3))
-    nxt = np.roll(np.arange(ne), -1)
+    idx = np.arange(ne)
+    nxt = np.roll(idx, -1)
     # Counter-clockwise about the axis, so (v_i, v_i+1, top_i+1, top_i) winds outward.
-    side = np.stack([bottom, bottom[nxt], top[nxt], top], axis=1)
-    faces[:ne, :4] = side
-    faces[:ne, 4:] = side[:, 3:4]
-    faces[ne, :ne] = bottom[::-1]
-    faces[ne + 1, :ne] = top
-    faces[ne:, ne:] = faces[ne:, ne - 1 : ne]
-    counts = np.concatenate([np.full(ne, 4), np.full(2, ne)]).astype(np.intp)
-    return PolygonBatch(faces, counts)
+    faces = tuple(np.array([i, j, j + ne, i + ne], dtype=np.intp) for i, j in zip(idx, nxt, strict=True))
+    faces += (idx[::-1].copy(), idx + ne)
+    mid = 2.0 * np.pi * (idx + 0.5) / ne
+    side_n = np.cos(mid)[:, None] * frame[0] + np.sin(mid)[:, None] * frame[1]
+    normals = np.concatenate([side_n, -frame[2][None], frame[2][None]])
+    offsets = np.concatenate([side_n @ a + R, [-frame[2] @ a, frame[2] @ b]])
+    rv = R / math.cos(math.pi / ne)
+    return Prism(np.concatenate([bottom, bottom + axis]), faces, normals, offsets, ne, rv, rv - R)
+
+
+def prism_faces(
+    p1: ArrayLike, p2: ArrayLike, radius: float, epsilon: float | None = None, n: int | None = None
+) -> PolygonBatch:
+    """The faces of :func:`prism` as a :class:`PolygonBatch`: N_e sides + 2 caps, padded to max(N_e, 4)
+    vertices, side faces first (face i between polygon vertices i and i + 1), then the cap at p1 and the cap
+    at p2; all normals point outward."""
+    return prism(p1, p2, radius, epsilon, n).face_batch()

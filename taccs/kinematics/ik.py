@@ -19,6 +19,11 @@ valid solutions: at the wrist singularity (``w_6`` rotated onto the J4 axis, e.g
 the rotation between J4 and J6 is arbitrary and ``q_4 = 0`` is chosen; at the shoulder singularity (wrist
 centre on the J1 axis) ``q_1`` is arbitrary and ``q_1 = 0`` is chosen. Branches that coincide (the two
 signs of a sub-problem at a singularity, or a double root of sub-problem 3 at full stretch) are reported once.
+
+Two implementations share one sequence of floating-point operations: :func:`ik_batch` (numpy over the
+batch, for the planners) and :func:`ik` (one pose, scalar Python in :mod:`taccs.kinematics._scalar_ik`,
+~20 us instead of ~0.5 ms for numpy with N = 1). Their solutions agree to the ulp (``atan2`` of numpy and
+of ``math`` may round differently in the last bit), singular cases included.
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from taccs.errors import InvalidTransformError, RobotDescriptionError
+from taccs.errors import RobotDescriptionError
+from taccs.kinematics import _scalar_ik
 from taccs.kinematics.screws import check_transform
 from taccs.kinematics.subproblems import (
     DEGENERATE_TOLERANCE,
@@ -105,6 +111,9 @@ class ArmGeometry:
         basis_a: rows ``(w1, w2, w1 x w2)``, the shoulder basis, shape (3, 3).
         basis_b: rows ``(w4, w5, w4 x w5)``, the wrist basis, shape (3, 3).
         e6: a unit vector normal to ``w6``, shape (3,).
+        constants: pose-independent numbers of the batched IK.
+        scalar_constants: the same numbers as a flat tuple of floats for the single-pose IK
+            (:func:`taccs.kinematics._scalar_ik.solve`).
     """
 
     axes: NDArray[np.float64]
@@ -117,10 +126,17 @@ class ArmGeometry:
     basis_b: NDArray[np.float64] = field(repr=False)
     e6: NDArray[np.float64] = field(repr=False)
     constants: _IKConstants = field(repr=False, default=None)  # type: ignore[assignment]
+    scalar_constants: tuple[float, ...] = field(repr=False, default=None, compare=False)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if self.constants is None:
             object.__setattr__(self, "constants", _ik_constants(self))
+        if self.scalar_constants is None:
+            object.__setattr__(
+                self,
+                "scalar_constants",
+                _scalar_ik.scalar_constants(self, DEDUPE_TOLERANCE, ELBOW_DEDUPE_TOLERANCE),
+            )
 
 
 @dataclass(frozen=True)
@@ -141,6 +157,10 @@ class _IKConstants:
     f6_b: NDArray[np.float64]  # w6 x e6 in basis B
     wrist_in_ee: NDArray[np.float64]  # M_R (p_w - M_p) ... stored as p_w - M_p [m]
     home_rt: NDArray[np.float64]  # M_R^T
+    # R_g x = R_t (M_R^T x): the three vectors mapped through R_g, premultiplied by M_R^T
+    hw: tuple[float, float, float]  # M_R^T (p_w - M_p) [m]
+    h6: tuple[float, float, float]  # M_R^T w6
+    he: tuple[float, float, float]  # M_R^T e6
 
 
 def _ik_constants(geom: ArmGeometry) -> _IKConstants:
@@ -154,6 +174,8 @@ def _ik_constants(geom: ArmGeometry) -> _IKConstants:
     theta0 = float(subproblem1(w3, dp, kp))
     A, B = geom.basis_a, geom.basis_b
     e6 = geom.e6
+    home_rt = np.ascontiguousarray(geom.home[:3, :3].T)
+    wrist_in_ee = geom.wrist - geom.home[:3, 3]
     return _IKConstants(
         la=float(np.linalg.norm(dp)),
         lb=float(np.linalg.norm(kp)),
@@ -167,8 +189,11 @@ def _ik_constants(geom: ArmGeometry) -> _IKConstants:
         w6_b=tuple(float(x) for x in B @ w[5]),
         e6_b=B @ e6,
         f6_b=B @ np.cross(w[5], e6),
-        wrist_in_ee=geom.wrist - geom.home[:3, 3],
-        home_rt=np.ascontiguousarray(geom.home[:3, :3].T),
+        wrist_in_ee=wrist_in_ee,
+        home_rt=home_rt,
+        hw=tuple(float(x) for x in home_rt @ wrist_in_ee),
+        h6=tuple(float(x) for x in home_rt @ w[5]),
+        he=tuple(float(x) for x in home_rt @ e6),
     )
 
 
@@ -318,10 +343,12 @@ def _ik_chunk(
     K = geom.constants
     A = geom.basis_a
     s3 = geom.j3_sign
-    # g = T M^-1: R_g = R_t M_R^T; target wrist centre g p_w = R_g (p_w - M_p) + p_t.
-    R_g = T[:, :3, :3] @ K.home_rt
-    v_a = (R_g @ K.wrist_in_ee + (T[:, :3, 3] - geom.shoulder)) @ A.T  # (n, 3) in basis A
-    v1, v2, vn = v_a[:, 0], v_a[:, 1], v_a[:, 2]
+    # g = T M^-1: R_g = R_t M_R^T; target wrist centre g p_w = R_g (p_w - M_p) + p_t. The products are
+    # written out, in the order of the scalar single-pose code (_scalar_ik.solve), so that both paths see
+    # the same intermediate values to the last bit (a BLAS product would round differently).
+    R_t = [[T[:, i, j] for j in range(3)] for i in range(3)]
+    sh = geom.shoulder
+    v1, v2, vn = _in_basis(A, R_t, K.hw, [T[:, i, 3] - sh[i] for i in range(3)])
 
     # 1. Elbow, sub-problem 3 about J3: |exp(xi_3 q_3) p_w - r| = |g p_w - r| (J1, J2 pass through r).
     la, lb = K.la, K.lb
@@ -362,11 +389,8 @@ def _ik_chunk(
     # 3. Wrist: x -> R_123^T R_g x for x = w6 and e6 (normal to w6), in basis B.
     C = K.a_to_b
 
-    def _to_wrist(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        a = (R_g @ x) @ A.T
-        a1 = a[:, 0, None, None]
-        a2 = a[:, 1, None, None]
-        an = a[:, 2, None, None]
+    def _to_wrist(hx: tuple[float, float, float]) -> tuple[NDArray[np.float64], ...]:
+        a1, a2, an = (x[:, None, None] for x in _in_basis(A, R_t, hx))
         # R_1^T about A's first vector, then R_23^T about its second.
         b2 = a2 * c1 + an * s1
         bn = an * c1 - a2 * s1
@@ -374,8 +398,8 @@ def _ik_chunk(
         y_n = bn * c23 + a1 * s23
         return tuple(C[i, 0] * y_1 + C[i, 1] * b2 + C[i, 2] * y_n for i in range(3))
 
-    h1, h2, hn = _to_wrist(geom.axes[5])  # H w6, (n, 2, 2)
-    z1, z2, zn = _to_wrist(geom.e6)  # H e6
+    h1, h2, hn = _to_wrist(K.h6)  # H w6, (n, 2, 2)
+    z1, z2, zn = _to_wrist(K.he)  # H e6
     y4, x4, y5, x5, ok45, dup45 = _subproblem2_args(*K.w6_b, h1, h2, hn)  # (n, 2, 2, 2)
     q4 = _fold(np.arctan2(y4, x4))
     q5 = _fold(np.arctan2(y5, x5))
@@ -415,6 +439,20 @@ def _ik_chunk(
     if not valid.all():
         q[~valid] = np.nan
     return q, valid
+
+
+def _in_basis(
+    A: NDArray[np.float64],
+    R: list[list[NDArray[np.float64]]],
+    h: tuple[float, float, float],
+    offset: list[NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Coordinates in the basis ``A`` (rows) of ``R h (+ offset)``; ``R`` as 3 x 3 nested entries (n,)."""
+    x = [R[i][0] * h[0] + R[i][1] * h[1] + R[i][2] * h[2] for i in range(3)]
+    if offset is not None:
+        x = [x[i] + offset[i] for i in range(3)]
+    a = A.tolist()
+    return tuple(a[k][0] * x[0] + a[k][1] * x[1] + a[k][2] * x[2] for k in range(3))  # type: ignore[return-value]
 
 
 def _subproblem2_args(u1, u2, un, v1, v2, vn):  # noqa: ANN001, ANN202 - private, hot path
@@ -462,6 +500,10 @@ def dedupe_solutions(q: ArrayLike, tolerance: float = DEDUPE_TOLERANCE) -> NDArr
 def ik(geom: ArmGeometry, T_ee_in_base: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> NDArray[np.float64]:
     """All analytic IK solutions of one arm for one pose (Section 2).
 
+    Scalar code on Python floats (:mod:`taccs.kinematics._scalar_ik`), ~100x faster for one pose than the
+    batched numpy code with N = 1, and with the same solutions in the same order as
+    ``dedupe_solutions(q[valid])`` of :func:`ik_batch` (equal to round-off, ~1e-15 rad).
+
     Args:
         geom: arm constants from :func:`arm_geometry`.
         T_ee_in_base: end-frame pose in the arm's base frame, shape (4, 4).
@@ -473,13 +515,16 @@ def ik(geom: ArmGeometry, T_ee_in_base: ArrayLike, lower: ArrayLike, upper: Arra
     Raises:
         InvalidTransformError: (a ValueError) the pose is not a rigid transform or not of shape (4, 4).
     """
-    T = check_transform(T_ee_in_base, "T_ee_in_base")
-    if T.shape != (4, 4):
-        raise InvalidTransformError(
-            f"T_ee_in_base must have shape (4, 4) for a single pose, got {T.shape}; use ik_batch"
-        )
-    q, valid = _ik_chunk(geom, T[None], np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
-    return dedupe_solutions(q[0][valid[0]])
+    m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
+    bounds = _scalar_ik.limit_bounds(lower, upper, LIMIT_TOLERANCE)
+    return solutions_array(_scalar_ik.solve(geom.scalar_constants, m, bounds), 6)
+
+
+def solutions_array(sols: list[list[float]], n_joints: int) -> NDArray[np.float64]:
+    """Solutions as a float array of shape (k, n_joints), ``(0, n_joints)`` for none."""
+    if not sols:
+        return np.empty((0, n_joints))
+    return np.array(sols, dtype=np.float64)
 
 
 __all__ = [
@@ -491,5 +536,6 @@ __all__ = [
     "dedupe_solutions",
     "ik",
     "ik_batch",
+    "solutions_array",
     "wrap_angle",
 ]

@@ -10,6 +10,7 @@ not typed in a second time.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,16 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from taccs.errors import RobotDescriptionError
-from taccs.kinematics.ik import N_BRANCHES, ArmGeometry, arm_geometry, ik, ik_batch
-from taccs.kinematics.screws import check_transform, inverse_transform, poe_fk, twist_from_pinocchio
+from taccs.kinematics import _scalar_ik
+from taccs.kinematics.ik import (
+    LIMIT_TOLERANCE,
+    N_BRANCHES,
+    ArmGeometry,
+    arm_geometry,
+    ik_batch,
+    solutions_array,
+)
+from taccs.kinematics.screws import check_transform, poe_fk, twist_from_pinocchio
 
 #: The URDF shipped with the repository (``<repo>/urdf/taccs.urdf``).
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "taccs.urdf"
@@ -102,6 +111,9 @@ class Arm:
     def ik(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
         """All distinct IK solutions within the limits, angles in (-pi, pi] (Section 2).
 
+        Scalar code (:mod:`taccs.kinematics._scalar_ik`, ~20 us per pose); the same solutions, in the same
+        order, as the de-duplicated valid slots of :meth:`ik_batch` (to the ulp).
+
         Args:
             T_ee_in_base: pose of the end frame in the arm's base frame, shape (4, 4) [m].
 
@@ -111,7 +123,13 @@ class Arm:
         Raises:
             InvalidTransformError: (a ValueError) ``T_ee_in_base`` is not a rigid transform.
         """
-        return ik(self.geometry, T_ee_in_base, self.lower, self.upper)
+        m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
+        return solutions_array(_scalar_ik.solve(self.geometry.scalar_constants, m, self._bounds), 6)
+
+    @cached_property
+    def _bounds(self) -> tuple | None:
+        """The joint limits of the scalar IK (read once: the limits of an arm do not change)."""
+        return _scalar_ik.limit_bounds(self.lower, self.upper, LIMIT_TOLERANCE)
 
     def ik_batch(self, T_ee_in_base: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Batched IK in 8 fixed branch slots (see :func:`taccs.kinematics.ik.ik_batch`).
@@ -123,6 +141,22 @@ class Arm:
             ``q`` shape (N, 8, 6) [rad] (NaN in invalid slots) and ``valid`` shape (N, 8).
         """
         return ik_batch(self.geometry, T_ee_in_base, self.lower, self.upper)
+
+
+def _relative_poses(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``T_a^-1 T_b`` for rigid transforms (N, 4, 4) and (4, 4) or (N, 4, 4), shape (N, 4, 4).
+
+    Entry by entry in the arithmetic of the single-pose path (:func:`_scalar_ik.relative_pose_entries`).
+    """
+    n = T_a.shape[0]
+    a = [T_a[:, i, j] for i in range(3) for j in range(4)]
+    b = [T_b[..., i, j] for i in range(3) for j in range(4)]
+    out = np.zeros((n, 4, 4))
+    out[:, :3, :] = np.stack(np.broadcast_arrays(*_scalar_ik.relative_pose_entries(a, b)), axis=-1).reshape(
+        n, 3, 4
+    )
+    out[:, 3, 3] = 1.0
+    return out
 
 
 def _pin_frame(model: pin.Model, name: str, path: Path) -> int:
@@ -250,14 +284,19 @@ class Robot:
         Raises:
             InvalidTransformError: (a ValueError) either pose is not a rigid transform of shape (4, 4).
         """
-        T_2_in_1 = check_transform(T_2_in_1, "T_2_in_1")
-        T_3_in_1 = check_transform(T_3_in_1, "T_3_in_1")
-        q_arm1 = self.arm1.ik(T_2_in_1)
-        q_arm2 = self.arm2.ik(inverse_transform(T_2_in_1) @ T_3_in_1)
-        k1, k2 = q_arm1.shape[0], q_arm2.shape[0]
-        return np.concatenate([np.repeat(q_arm1, k2, axis=0), np.tile(q_arm2, (k1, 1))], axis=1).reshape(
-            k1 * k2, 12
-        )
+        m2 = _scalar_ik.pose_list(T_2_in_1, "T_2_in_1")
+        m3 = _scalar_ik.pose_list(T_3_in_1, "T_3_in_1")
+        q_arm1 = _scalar_ik.solve(self.arm1.geometry.scalar_constants, m2, self.arm1._bounds)
+        if not q_arm1:
+            return np.empty((0, 12))
+        m32 = _scalar_ik.relative_pose(m2, m3)
+        q_arm2 = _scalar_ik.solve(self.arm2.geometry.scalar_constants, m32, self.arm2._bounds)
+        k1, k2 = len(q_arm1), len(q_arm2)
+        out = np.empty((k1, k2, 12))
+        if k2:
+            out[:, :, :6] = np.array(q_arm1)[:, None, :]
+            out[:, :, 6:] = np.array(q_arm2)[None, :, :]
+        return out.reshape(k1 * k2, 12)
 
     def ik_batch(
         self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike
@@ -276,7 +315,7 @@ class Robot:
         if T_2_in_1.ndim == 2:
             T_2_in_1 = T_2_in_1[None]
         n = T_2_in_1.shape[0]
-        T_3_in_2 = inverse_transform(T_2_in_1) @ T_3_in_1
+        T_3_in_2 = _relative_poses(T_2_in_1, T_3_in_1)
         q1, v1 = ik_batch(self.arm1.geometry, T_2_in_1, self.arm1.lower, self.arm1.upper, check=False)
         q2, v2 = ik_batch(self.arm2.geometry, T_3_in_2, self.arm2.lower, self.arm2.upper, check=False)
         q = np.empty((n, N_BRANCHES, N_BRANCHES, 12))
@@ -287,6 +326,60 @@ class Robot:
         valid = valid.reshape(n, N_BRANCHES * N_BRANCHES)
         q[~valid] = np.nan
         return q, valid
+
+    @cached_property
+    def space_screws(self) -> NDArray[np.float64]:
+        """Screw axes ``[w; v]`` of the 12 joints at home, all in frame 1, shape (12, 6) [-, m].
+
+        Arm 2's axes are mapped from frame 2 by the home pose of frame 2: ``S = Ad(T_2_in_1(0)) S'``.
+        """
+        M = self.arm1.home
+        R, p = M[:3, :3], M[:3, 3]
+        w2 = self.arm2.screws[:, :3] @ R.T
+        v2 = self.arm2.screws[:, 3:] @ R.T + np.cross(p, w2)
+        return np.concatenate([self.arm1.screws, np.concatenate([w2, v2], axis=1)])
+
+    @cached_property
+    def _poe_tables(self) -> tuple[NDArray[np.float64], ...]:
+        """Per-joint constants of :meth:`joint_transforms`: w^, w^2, w x v, (w . v) w."""
+        w, v = self.space_screws[:, :3], self.space_screws[:, 3:]
+        W = np.zeros((12, 3, 3))
+        W[:, 0, 1], W[:, 0, 2], W[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+        W[:, 1, 0], W[:, 2, 0], W[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+        return W, W @ W, np.cross(w, v), np.einsum("ji,ji->j", w, v)[:, None] * w
+
+    def joint_transforms(self, q12: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Cumulative products of exponentials of the 12 joints in frame 1 (Eqs. 4, 7), batched.
+
+        ``T_k(q) = exp(xi_1 q_1) ... exp(xi_k q_k)`` for ``k = 0..12`` (``T_0`` the identity), with the
+        space screws :attr:`space_screws`. A point fixed to a body that the first k joints move, at ``x0`` in
+        frame 1 at home, is at ``R_k x0 + p_k`` (Eq. 7); the pose of such a body's frame is
+        ``T_k T_body(0)``. So ``T_6 T_2_in_1(0)`` is frame 2 and ``T_12 T_3_in_1(0)`` frame 3 (as :meth:`fk`).
+
+        Args:
+            q12: joint angles [rad], shape (N, 12) or (12,), arm 1 first.
+
+        Returns:
+            ``(R, p)``: rotations (N, 13, 3, 3) and translations (N, 13, 3) [m] (N = 1 for a single q12).
+        """
+        q = np.atleast_2d(np.asarray(q12, dtype=float))
+        if q.ndim != 2 or q.shape[1] != 12:
+            raise ValueError(f"q12 must have shape (N, 12) or (12,), got {np.shape(q12)}")
+        W, W2, wxv, wwv = self._poe_tables
+        s, c = np.sin(q)[:, :, None, None], np.cos(q)[:, :, None, None]
+        rot = np.eye(3) + s * W + (1.0 - c) * W2  # Rodrigues, (N, 12, 3, 3)
+        # Translation of exp(xi q) (Eq. 4): (I - R) (w x v) + q w w^T v.
+        n = q.shape[0]
+        E = np.zeros((n, 12, 4, 4))
+        E[..., :3, :3] = rot
+        E[..., :3, 3] = wxv - (rot @ wxv[:, :, None])[..., 0] + q[:, :, None] * wwv
+        E[..., 3, 3] = 1.0
+        T = np.empty((n, 13, 4, 4))
+        T[:, 0] = np.eye(4)
+        T[:, 1] = E[:, 0]
+        for k in range(1, 12):
+            np.matmul(T[:, k], E[:, k], out=T[:, k + 1])
+        return T[:, :, :3, :3], T[:, :, :3, 3]
 
     def __repr__(self) -> str:
         return f"Robot(urdf_path={str(self.urdf_path)!r}, joints={len(self.joint_names)})"
