@@ -143,30 +143,10 @@ def envelope_edges(obstacle: Any, epsilon: float) -> np.ndarray:
     """
     if hasattr(obstacle, "faces"):
         return _loop_edges(obstacle.vertices, obstacle.faces)
-    try:
-        from taccs.collision.scene import cylinder_polytope
-    except ImportError:  # the collision layer is optional for drawing; same formula, Section 3
-        cylinder_polytope = None
-    if cylinder_polytope is not None:
-        poly = cylinder_polytope(obstacle, epsilon)
-        return _loop_edges(poly.vertices, poly.faces)
-    r = float(obstacle.radius)
-    n_e = max(3, math.ceil(math.pi / math.acos(r / (r + epsilon)) - 1e-12))
-    p1, p2 = np.asarray(obstacle.p1, float), np.asarray(obstacle.p2, float)
-    T = frame_z_along(p1, p2)
-    half = 0.5 * np.linalg.norm(p2 - p1)
-    a = 2 * np.pi * np.arange(n_e) / n_e
-    ring = r / math.cos(math.pi / n_e) * np.column_stack([np.cos(a), np.sin(a)])
-    bottom = np.column_stack([ring, np.full(n_e, -half)])
-    top = np.column_stack([ring, np.full(n_e, half)])
-    local = np.concatenate(
-        [
-            np.stack([bottom, np.roll(bottom, -1, axis=0)], axis=1),
-            np.stack([top, np.roll(top, -1, axis=0)], axis=1),
-            np.stack([bottom, top], axis=1),
-        ]
-    )
-    return local @ T[:3, :3].T + T[:3, 3]
+    from taccs.collision.scene import cylinder_polytope  # the planner's own prism, not a copy
+
+    poly = cylinder_polytope(obstacle, epsilon)
+    return _loop_edges(poly.vertices, poly.faces)
 
 
 def _triangles(obstacle: Any) -> tuple[np.ndarray, np.ndarray]:
