@@ -15,6 +15,10 @@ Tolerances (absolute, in m; the module constants):
 - ``CONVEXITY_TOL`` = 0.02 mm, for the same reason: how far a vertex may lie outside an edge or a face plane.
 - ``DUPLICATE_TOL`` = 0.001 mm: two vertices closer than this are one vertex (Table A1's obstacle 10 prints
   vertex 7 identical to vertex 8; READING.md section 4).
+
+The checks themselves (and the box face table) are the geometry layer's
+(:func:`taccs.geometry.primitives.validate_convex_polytope`, :data:`taccs.geometry.envelope.BOX_FACES`);
+this module passes them these tolerances and words their defects for a case file.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taccs.errors import GeometryError
+from taccs.geometry.envelope import BOX_FACES
+from taccs.geometry.primitives import GeometryDefect, validate_convex_polytope
 
 #: Largest distance [m] of a face vertex from the face's best-fit plane.
 PLANARITY_TOL = 2e-5
@@ -31,17 +37,6 @@ PLANARITY_TOL = 2e-5
 CONVEXITY_TOL = 2e-5
 #: Two vertices closer than this [m] are duplicates.
 DUPLICATE_TOL = 1e-6
-
-#: Faces of an 8-vertex box in Table A1's vertex order (0-based): bottom loop 1-2-3-4, top loop 5-6-7-8,
-#: sides 1-2-6-5, 2-3-7-6, 3-4-8-7, 4-1-5-8. Orientation is fixed on validation.
-TABLE_A1_BOX_FACES: tuple[tuple[int, ...], ...] = (
-    (0, 1, 2, 3),
-    (4, 5, 6, 7),
-    (0, 1, 5, 4),
-    (1, 2, 6, 5),
-    (2, 3, 7, 6),
-    (3, 0, 4, 7),
-)
 
 _MM = 1e3  # millimetres per metre, for messages only
 
@@ -63,8 +58,8 @@ def _fmt_mm(p: np.ndarray) -> str:
     return "(" + ", ".join(f"{c * _MM:.6g}" for c in p) + ") mm"
 
 
-def _loop_str(face: np.ndarray) -> str:
-    return "-".join(str(i + 1) for i in face)
+def _loop_str(loop: tuple[int, ...] | None) -> str:
+    return "-".join(str(i + 1) for i in loop or ())
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -73,189 +68,84 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _newell_normal(points: np.ndarray) -> np.ndarray:
-    """Area vector of a closed loop, shape (3,): twice the loop's area, along the winding's normal."""
-    nxt = np.roll(points, -1, axis=0)
-    return np.cross(points, nxt).sum(axis=0)
-
-
-def _plane_distances(points: np.ndarray) -> np.ndarray:
-    """Signed distances, shape (n,), of ``points`` (n, 3) from their least-squares plane."""
-    centred = points - points.mean(axis=0)
-    normal = np.linalg.svd(centred)[2][-1]
-    return centred @ normal
-
-
-def _check_duplicates(vertices: np.ndarray) -> None:
-    dist = np.linalg.norm(vertices[:, None, :] - vertices[None, :, :], axis=-1)
-    i, j = np.nonzero(np.triu(dist < DUPLICATE_TOL, k=1))
-    if i.size:
-        a, b = int(i[0]), int(j[0])
-        raise PolytopeDefect(
-            f"vertices {a + 1} and {b + 1} coincide (vertex {b + 1} duplicates vertex {a + 1}), both at "
-            f"{_fmt_mm(vertices[b])} (1-based vertex numbers as in Table A1)",
-            field=f"vertices[{a}]",
-        )
-
-
-def _check_faces_indices(faces: tuple[np.ndarray, ...], n_vertices: int) -> None:
-    if len(faces) < 4:
-        raise PolytopeDefect(f"a polytope needs at least 4 faces, got {len(faces)}", field="faces")
-    for k, face in enumerate(faces):
-        if face.ndim != 1 or face.size < 3:
-            raise PolytopeDefect(
-                f"face {k + 1} needs at least 3 vertices, got {face.size}", field=f"faces[{k}]"
+def _case_wording(d: GeometryDefect, vertices: np.ndarray) -> PolytopeDefect:
+    """The case-file wording of a geometry defect: 1-based vertex and face numbers as in Table A1, mm."""
+    k = None if d.face is None else d.face + 1
+    face = f"face {k} ({_loop_str(d.loop)})"
+    mm = None if d.distance is None else f"{d.distance * _MM:.4g} mm"
+    a, b = (None, None) if d.edge is None else (d.edge[0] + 1, d.edge[1] + 1)
+    v = None if d.vertex is None else d.vertex + 1
+    field = f"faces[{d.face}]" if d.face is not None else None
+    match d.kind:
+        case "duplicate":
+            o = d.other + 1
+            message = (
+                f"vertices {o} and {v} coincide (vertex {v} duplicates vertex {o}), both at "
+                f"{_fmt_mm(vertices[d.vertex])} (1-based vertex numbers as in Table A1)"
             )
-        bad = face[(face < 0) | (face >= n_vertices)]
-        if bad.size:
-            raise PolytopeDefect(
-                f"face {k + 1} names vertex {int(bad[0]) + 1}, but there are {n_vertices} vertices",
-                field=f"faces[{k}]",
+            field = f"vertices[{d.other}]"
+        case "few_faces":
+            message, field = f"a polytope needs at least 4 faces, got {d.count}", "faces"
+        case "short_face":
+            message = f"face {k} needs at least 3 vertices, got {d.count}"
+        case "bad_index":
+            message = f"face {k} names vertex {v}, but there are {d.count} vertices"
+        case "repeated_vertex":
+            message = f"{face} repeats a vertex"
+        case "unused_vertex":
+            message, field = f"vertex {v} belongs to no face", f"vertices[{d.vertex}]"
+        case "off_plane":
+            message = (
+                f"{face} is not planar: vertex {v} is {mm} off the plane of the face's other vertices "
+                f"(tolerance {PLANARITY_TOL * _MM:g} mm)"
             )
-        if np.unique(face).size != face.size:
-            raise PolytopeDefect(f"face {k + 1} ({_loop_str(face)}) repeats a vertex", field=f"faces[{k}]")
-    used = np.zeros(n_vertices, dtype=bool)
-    used[np.concatenate(faces)] = True
-    if not used.all():
-        v = int(np.flatnonzero(~used)[0])
-        raise PolytopeDefect(f"vertex {v + 1} belongs to no face", field=f"vertices[{v}]")
-
-
-def _check_planarity(vertices: np.ndarray, faces: tuple[np.ndarray, ...]) -> None:
-    residual = np.array([np.abs(_plane_distances(vertices[f])).max() for f in faces])
-    bad = np.flatnonzero(residual > PLANARITY_TOL)
-    if not bad.size:
-        return
-    # A moved vertex bends every face it is on; the culprit is the vertex of the first bent face that lies on
-    # the most bent faces, measured from the plane through the face's other vertices.
-    counts = np.zeros(len(vertices), dtype=int)
-    for k in bad:
-        counts[faces[k]] += 1
-    k = int(bad[0])
-    face = faces[k]
-    off = []
-    for pos, v in enumerate(face):
-        others = vertices[np.delete(face, pos)]
-        centred = others - others.mean(axis=0)
-        normal = np.linalg.svd(centred)[2][-1]
-        off.append(abs((vertices[v] - others.mean(axis=0)) @ normal))
-    order = np.lexsort((-np.asarray(off), -counts[face]))
-    pos = int(order[0])
-    raise PolytopeDefect(
-        f"face {k + 1} ({_loop_str(face)}) is not planar: vertex {int(face[pos]) + 1} is "
-        f"{off[pos] * _MM:.4g} mm off the plane of the face's other vertices "
-        f"(tolerance {PLANARITY_TOL * _MM:g} mm)",
-        field=f"faces[{k}]",
-    )
-
-
-def _check_face_convexity(vertices: np.ndarray, faces: tuple[np.ndarray, ...]) -> list[np.ndarray]:
-    """Return the unit normal (3,) of each face loop's own winding, after checking each loop is convex."""
-    normals = []
-    for k, face in enumerate(faces):
-        pts = vertices[face]
-        area_vec = _newell_normal(pts)
-        extent = np.linalg.norm(pts - pts.mean(axis=0), axis=1).max()
-        if np.linalg.norm(area_vec) <= CONVEXITY_TOL * extent:
-            raise PolytopeDefect(
-                f"face {k + 1} ({_loop_str(face)}) is not a convex loop: it encloses no area "
-                f"(its vertices are collinear or the loop crosses itself)",
-                field=f"faces[{k}]",
+        case "no_area":
+            message = (
+                f"{face} is not a convex loop: it encloses no area "
+                "(its vertices are collinear or the loop crosses itself)"
             )
-        n = area_vec / np.linalg.norm(area_vec)
-        edges = np.roll(pts, -1, axis=0) - pts  # edge e runs from vertex e to e+1
-        inward = np.cross(n, edges)
-        inward /= np.linalg.norm(inward, axis=1, keepdims=True)
-        # a reflex corner: the next vertex lies on the outer side of the incoming edge
-        turn = np.einsum("ej,ej->e", np.roll(inward, 1, axis=0), edges)
-        if turn.min() < -CONVEXITY_TOL:
-            c = int(np.argmin(turn))
-            raise PolytopeDefect(
-                f"face {k + 1} ({_loop_str(face)}) is not convex: its corner at vertex {int(face[c]) + 1} is "
-                f"reflex (vertex {int(face[(c + 1) % face.size]) + 1} lies {-turn[c] * _MM:.4g} mm outside "
-                f"edge {int(face[c - 1]) + 1}-{int(face[c]) + 1})",
-                field=f"faces[{k}]",
+        case "reflex":
+            message = (
+                f"{face} is not convex: its corner at vertex {v} is reflex "
+                f"(vertex {d.other + 1} lies {mm} outside edge {a}-{b})"
             )
-        # signed distance of every face vertex (columns) from every edge line (rows); inside is positive
-        dist = np.einsum("ej,evj->ev", inward, pts[None, :, :] - pts[:, None, :])
-        e, v = np.unravel_index(np.argmin(dist), dist.shape)
-        if dist[e, v] < -CONVEXITY_TOL:
-            a, b = face[e], face[(e + 1) % face.size]
-            raise PolytopeDefect(
-                f"face {k + 1} ({_loop_str(face)}) is not convex: vertex {int(face[v]) + 1} lies "
-                f"{-dist[e, v] * _MM:.4g} mm outside its edge {a + 1}-{b + 1}",
-                field=f"faces[{k}]",
+        case "outside_edge":
+            message = f"{face} is not convex: vertex {v} lies {mm} outside its edge {a}-{b}"
+        case "flat":
+            message = f"the polytope is flat or not convex: its centroid lies on the plane of {face}"
+        case "outside_face":
+            message = f"the polytope is not convex: vertex {v} lies {mm} outside the plane of {face}"
+        case "overlap":
+            message = (
+                f"faces {d.other_face + 1} and {k} both run along edge {a}-{b} in the same direction: "
+                "the faces overlap"
             )
-        normals.append(n)
-    return normals
-
-
-def _orient_and_check_polytope(
-    vertices: np.ndarray, faces: tuple[np.ndarray, ...], normals: list[np.ndarray]
-) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
-    centroid = vertices.mean(axis=0)
-    out_faces, out_normals, offsets = [], [], []
-    for k, (face, n) in enumerate(zip(faces, normals, strict=True)):
-        face_centre = vertices[face].mean(axis=0)
-        side = n @ (face_centre - centroid)
-        if abs(side) <= CONVEXITY_TOL:
-            raise PolytopeDefect(
-                f"the polytope is flat or not convex: its centroid lies on the plane of face {k + 1} "
-                f"({_loop_str(face)})",
-                field=f"faces[{k}]",
-            )
-        if side < 0:  # loop runs clockwise seen from outside
-            face, n = face[::-1].copy(), -n
-        out_faces.append(face)
-        out_normals.append(n)
-        offsets.append(n @ face_centre)
-    normals_arr = np.array(out_normals)
-    offsets_arr = np.array(offsets)
-    excess = vertices @ normals_arr.T - offsets_arr  # (n_vertices, n_faces), > 0 is outside
-    v, k = np.unravel_index(np.argmax(excess), excess.shape)
-    if excess[v, k] > CONVEXITY_TOL:
-        raise PolytopeDefect(
-            f"the polytope is not convex: vertex {v + 1} lies {excess[v, k] * _MM:.4g} mm outside the plane "
-            f"of face {k + 1} ({_loop_str(out_faces[k])})",
-            field=f"faces[{k}]",
-        )
-    # Closed surface: every directed edge once, and its reverse once (consistent outward winding).
-    directed: dict[tuple[int, int], int] = {}
-    for k, face in enumerate(out_faces):
-        for a, b in zip(face, np.roll(face, -1), strict=True):
-            key = (int(a), int(b))
-            if key in directed:
-                raise PolytopeDefect(
-                    f"faces {directed[key] + 1} and {k + 1} both run along edge {a + 1}-{b + 1} in the same "
-                    f"direction: the faces overlap",
-                    field=f"faces[{k}]",
-                )
-            directed[key] = k
-    for (a, b), k in directed.items():
-        if (b, a) not in directed:
-            raise PolytopeDefect(
-                f"the faces do not close: edge {a + 1}-{b + 1} of face {k + 1} is on no other face",
-                field=f"faces[{k}]",
-            )
-    return tuple(out_faces), normals_arr, offsets_arr
+        case "open":
+            message = f"the faces do not close: edge {a}-{b} of face {k} is on no other face"
+        case _:  # a check added to geometry without a case-file wording yet
+            message = str(d)
+    return PolytopeDefect(message, field=field)
 
 
 def validate_polytope(
     vertices: np.ndarray, faces: tuple[np.ndarray, ...] | None = None
 ) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
-    """Check a convex polytope and orient its faces outward.
+    """Check a convex polytope and orient its faces outward, with the case-file tolerances.
+
+    The checks are :func:`taccs.geometry.primitives.validate_convex_polytope`'s; this adds the input shape
+    checks and words the defect for a case file.
 
     Args:
         vertices: shape (n, 3) [m].
         faces: 0-based vertex index loops, one per face; ``None`` for an 8-vertex box in Table A1's order
-            (:data:`TABLE_A1_BOX_FACES`).
+            (:data:`taccs.geometry.envelope.BOX_FACES`).
 
     Returns:
         ``(faces, normals, offsets)``: the face loops counter-clockwise seen from outside, the outward unit
         normals (n_faces, 3) and offsets (n_faces,) [m] with ``normals @ x <= offsets`` inside.
 
     Raises:
-        PolytopeDefect: naming the vertex or face at fault (1-based numbers in the message).
+        PolytopeDefect: naming the vertex or face at fault (1-based numbers in the message, mm).
     """
     vertices = np.asarray(vertices, dtype=float)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or vertices.shape[0] < 4:
@@ -269,13 +159,17 @@ def validate_polytope(
                 f"got {vertices.shape[0]}",
                 field="vertices",
             )
-        faces = TABLE_A1_BOX_FACES
-    faces = tuple(np.asarray(f, dtype=np.int64) for f in faces)
-    _check_duplicates(vertices)
-    _check_faces_indices(faces, vertices.shape[0])
-    _check_planarity(vertices, faces)
-    normals = _check_face_convexity(vertices, faces)
-    return _orient_and_check_polytope(vertices, faces, normals)
+        faces = tuple(BOX_FACES)
+    try:
+        return validate_convex_polytope(
+            vertices,
+            faces,
+            duplicate_tol=DUPLICATE_TOL,
+            planarity_tol=PLANARITY_TOL,
+            convexity_tol=CONVEXITY_TOL,
+        )
+    except GeometryDefect as defect:
+        raise _case_wording(defect, vertices) from None
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,13 +32,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from taccs.errors import GeometryError
 from taccs.geometry.primitives import (
+    DUPLICATE_TOL,
     PLANARITY_TOL,
     Array,
     CircleBatch,
     PolygonBatch,
     _as_vec3,
     _check_radius,
-    newell_normal,
+    validate_convex_polytope,
     validate_polygon_vertices,
 )
 
@@ -51,11 +52,14 @@ ROTATION_TOL = 1e-9
 #: A length-to-spacing ratio this close above an integer counts as that integer (round-off, not length).
 SLICE_ROUND_TOL = 1e-9
 
-#: Faces of a box in the Table A1 vertex order (0-3 bottom, 4-7 top), each wound counter-clockwise seen from
-#: outside when 0-3 run counter-clockwise seen from the top.
+#: Faces (6, 4) of an 8-vertex box in the Table A1 vertex order (0-based; 0-3 bottom, 4-7 top, 4 + i above
+#: i): the one face table of the package (the case-file obstacles use it too). Each loop is wound
+#: counter-clockwise seen from outside when 0-3 run counter-clockwise seen from the top; the validators
+#: re-orient either way. Read-only.
 BOX_FACES = np.array(
     [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]], dtype=np.intp
 )
+BOX_FACES.setflags(write=False)
 
 
 def circle_frame(axis: ArrayLike) -> Array:
@@ -180,39 +184,37 @@ def cylinder_slices(p1: ArrayLike, p2: ArrayLike, radius: float, spacing: float)
 def box_faces(vertices: ArrayLike, planarity_tol: float = PLANARITY_TOL, name: str = "box") -> PolygonBatch:
     """The 6 quadrilateral faces of a box given by 8 vertices in Table A1 order, outward normals.
 
+    The box is checked by :func:`~taccs.geometry.primitives.validate_convex_polytope` on :data:`BOX_FACES`
+    (``planarity_tol`` serves as its convexity tolerance too), then each face as a strictly convex polygon
+    (:func:`~taccs.geometry.primitives.validate_polygon_vertices`), as the distance kernels need.
+
     Args:
         vertices: (8, 3) [m]; 0-3 one face in boundary order, 4-7 the opposite face, 4 + i opposite i.
         planarity_tol: largest distance of a face vertex from the face plane [m].
         name: how the box is named in error messages (for example the obstacle ``"O10"``).
 
     Raises:
-        GeometryError: wrong shape, a duplicated vertex (both indices), a non-planar or non-convex face.
+        GeometryError: wrong shape, a duplicated vertex (both indices), a non-planar or non-convex face, a
+            non-convex box; a :class:`~taccs.geometry.primitives.GeometryDefect` carries the data.
     """
     v = np.array(vertices, dtype=np.float64)
     if v.shape != (8, 3):
         raise GeometryError(f"{name}: a box needs vertices of shape (8, 3), got {v.shape}")
     if not np.all(np.isfinite(v)):
         raise GeometryError(f"{name}: a vertex has a non-finite coordinate")
-    gaps = np.linalg.norm(v[:, None] - v[None], axis=-1)
-    scale = max(float(gaps.max()), 1.0)
-    close = np.argwhere(np.triu(gaps <= 1e-9 * scale, k=1))
-    if close.size:
-        i, j = (int(x) for x in close[0])
-        raise GeometryError(f"{name}: vertex index {j} {v[j].tolist()} duplicates vertex index {i}")
-    faces = v[BOX_FACES]
-    centroid = v.mean(axis=0)
-    for f, idx in enumerate(BOX_FACES):
-        validate_polygon_vertices(faces[f], planarity_tol, name=f"{name} face {f} (vertices {idx.tolist()})")
-    # Orient outward: a face whose normal points at the centroid is rewound.
-    nrm = newell_normal(faces)
-    inward = np.einsum("ij,ij->i", nrm, faces.mean(axis=1) - centroid) < 0.0
-    if np.all(inward):
-        faces = faces[:, ::-1]
-    elif np.any(inward):
-        raise GeometryError(
-            f"{name}: the vertices are not in box order (0-3 one face, 4-7 the opposite face)"
-        )
-    return PolygonBatch(np.ascontiguousarray(faces), np.full(6, 4, dtype=np.intp))
+    # DUPLICATE_TOL is relative to the box's diameter, at least 1 m.
+    scale = max(float(np.linalg.norm(v[:, None] - v[None], axis=-1).max()), 1.0)
+    loops, _, _ = validate_convex_polytope(
+        v,
+        BOX_FACES,
+        duplicate_tol=DUPLICATE_TOL * scale,
+        planarity_tol=planarity_tol,
+        convexity_tol=planarity_tol,
+        name=name,
+    )
+    for f, idx in enumerate(loops):
+        validate_polygon_vertices(v[idx], planarity_tol, name=f"{name} face {f} (vertices {idx.tolist()})")
+    return PolygonBatch(np.ascontiguousarray(v[np.array(loops)]), np.full(6, 4, dtype=np.intp))
 
 
 def box_faces_from_pose(
