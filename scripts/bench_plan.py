@@ -1,14 +1,20 @@
-"""Benchmark the planners: median wall time of the bi-layer (Algorithm A2) and single (Algorithm A1) methods.
+"""Benchmark the planners: median wall and CPU time of the bi-layer (Algorithm A2) and single (Algorithm A1).
 
 Runs both methods on both cases over ``--seeds`` seeds (after ``--warmup`` untimed runs per case, so caches
-and lazy imports do not count), prints the median, min and max wall time per case and method, the
-single / bi-layer ratio and the bi-layer's reduction (mu_s - mu_b) / mu_s, and the project's floors on case 1:
+and lazy imports do not count), prints per case and method the median, min and max wall time, the median
+process CPU time (``time.process_time``: all threads of this process; on a shared machine it is the steadier
+number), the F distribution (min / median / max of Table 4's F = T + Path) and the layer-1 re-runs, then the
+single / bi-layer ratio and the bi-layer's reduction (mu_s - mu_b) / mu_s of the medians, and the project's
+floors:
 
-- bi-layer median <= 1 s,
-- single median <= 5 s,
-- bi-layer at least 60 % faster than single (median reduction >= 60 %; the paper's Table 3: 72.43 %, 63.64 %).
+- bi-layer median <= 1 s on the first case (case 1),
+- single median <= 5 s on the first case,
+- bi-layer at least 60 % faster than single on every case (median reduction >= 60 %; the paper's Table 3:
+  72.43 %, 63.64 %).
 
-Each floor prints PASS or FAIL; the exit code is 0 regardless (a benchmark, not a test).
+Each floor prints PASS or FAIL for wall and for CPU time; the exit code is 0 regardless (a benchmark, not a
+test). OpenBLAS may start threads that spin on small products; ``OPENBLAS_NUM_THREADS=1`` in the environment
+often lowers the CPU time on a 2-core machine (the script prints the setting it ran with).
 
 Example::
 
@@ -19,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -30,7 +37,7 @@ from taccs.planning.report import METHODS, PAPER_TABLE3, reduction
 _REPO = Path(__file__).resolve().parents[1]
 _DEFAULT_CASES = [str(_REPO / "configs" / "case1.yaml"), str(_REPO / "configs" / "case2.yaml")]
 
-#: Floors on the first case (case 1): bi-layer median [s], single median [s], least median reduction [%].
+#: Floors: bi-layer and single medians on the first case [s]; least median reduction on every case [%].
 BILAYER_FLOOR_S = 1.0
 SINGLE_FLOOR_S = 5.0
 REDUCTION_FLOOR_PCT = 60.0
@@ -56,8 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     cases = [load_case(p) for p in args.cases]
+    print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}")
     times: dict[tuple[str, str], list[float]] = {}
+    cpu: dict[tuple[str, str], list[float]] = {}
     F: dict[tuple[str, str], list[float]] = {}
+    restarts: dict[tuple[str, str], int] = {}
     for case in cases:
         for w in range(args.warmup):
             for method in METHODS:
@@ -66,8 +76,9 @@ def main(argv: list[str] | None = None) -> int:
                 except Exception as exc:  # noqa: BLE001 - a warm-up only has to touch the caches
                     print(f"{case.name} {method:8s} warm-up {w}: failed ({type(exc).__name__}); continuing")
         for method in METHODS:
+            key = (case.name, method)
             for s in range(args.seed, args.seed + args.seeds):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 try:
                     p = _plan(case, method, s)
                 except Exception as exc:  # noqa: BLE001 - a failed run is reported, the bench goes on
@@ -75,57 +86,91 @@ def main(argv: list[str] | None = None) -> int:
                         f"{case.name} {method:8s} seed {s}: FAILED ({type(exc).__name__}: {exc})", flush=True
                     )
                     continue
-                wall = time.perf_counter() - t0
-                times.setdefault((case.name, method), []).append(wall)
-                F.setdefault((case.name, method), []).append(float(p.F))
-                print(f"{case.name} {method:8s} seed {s}: {wall:7.3f} s  F {p.F:.3f}", flush=True)
+                wall, c = time.perf_counter() - t0, time.process_time() - c0
+                times.setdefault(key, []).append(wall)
+                cpu.setdefault(key, []).append(c)
+                F.setdefault(key, []).append(float(p.F))
+                restarts[key] = restarts.get(key, 0) + int(p.restarts)
+                print(
+                    f"{case.name} {method:8s} seed {s}: wall {wall:7.3f} s  cpu {c:7.3f} s  F {p.F:.3f}"
+                    f"  restarts {p.restarts}",
+                    flush=True,
+                )
 
-    print(f"\nmedian wall time over {args.seeds} seeds (min .. max), F median")
-    print(f"{'case':7s} {'method':9s} {'median/s':>9s} {'min':>8s} {'max':>8s} {'F':>8s}")
+    print(f"\nmedian over {args.seeds} seeds: wall (min .. max), CPU; F min / median / max; layer-1 re-runs")
+    print(
+        f"{'case':7s} {'method':9s} {'wall/s':>8s} {'min':>7s} {'max':>7s} {'cpu/s':>7s} "
+        f"{'F min':>7s} {'F med':>7s} {'F max':>7s} {'re-runs':>7s}"
+    )
     medians: dict[tuple[str, str], float] = {}
-    for (case_name, method), ts in times.items():
-        medians[(case_name, method)] = statistics.median(ts)
+    cpu_medians: dict[tuple[str, str], float] = {}
+    for key, ts in times.items():
+        case_name, method = key
+        medians[key] = statistics.median(ts)
+        cpu_medians[key] = statistics.median(cpu[key])
+        f = F[key]
         print(
-            f"{case_name:7s} {method:9s} {statistics.median(ts):9.3f} {min(ts):8.3f} {max(ts):8.3f} "
-            f"{statistics.median(F[(case_name, method)]):8.3f}"
+            f"{case_name:7s} {method:9s} {medians[key]:8.3f} {min(ts):7.3f} {max(ts):7.3f} "
+            f"{cpu_medians[key]:7.3f} {min(f):7.3f} {statistics.median(f):7.3f} {max(f):7.3f} "
+            f"{restarts.get(key, 0):7d}"
         )
     print("\nsingle / bi-layer (median ratio, reduction (mu_s - mu_b) / mu_s; paper's from Table 3 means)")
     for case in cases:
-        s, b = medians.get((case.name, "single")), medians.get((case.name, "bilayer"))
-        if s is None or b is None:
-            continue
-        paper = PAPER_TABLE3.get(case.name)
-        ref = (
-            f"  paper: {paper['single'][0] / paper['bilayer'][0]:.2f}x, "
-            f"{reduction(paper['single'][0], paper['bilayer'][0]):.2f} %"
-            if paper
-            else ""
-        )
-        print(f"{case.name:7s} {s / b:6.2f}x  {reduction(s, b):6.2f} %{ref}")
+        for label, med in (("wall", medians), ("cpu ", cpu_medians)):
+            s, b = med.get((case.name, "single")), med.get((case.name, "bilayer"))
+            if s is None or b is None:
+                continue
+            paper = PAPER_TABLE3.get(case.name)
+            ref = (
+                f"  paper: {paper['single'][0] / paper['bilayer'][0]:.2f}x, "
+                f"{reduction(paper['single'][0], paper['bilayer'][0]):.2f} %"
+                if paper
+                else ""
+            )
+            print(f"{case.name:7s} {label} {s / b:6.2f}x  {reduction(s, b):6.2f} %{ref}")
 
     first = cases[0].name
-    b1, s1 = medians.get((first, "bilayer")), medians.get((first, "single"))
-    print(f"\nfloors on {first}:")
-    red1 = None if (b1 is None or s1 is None) else reduction(s1, b1)
-    floors = [
-        (f"bi-layer median <= {BILAYER_FLOOR_S:g} s", b1, " s", b1 is not None and b1 <= BILAYER_FLOOR_S),
-        (f"single median <= {SINGLE_FLOOR_S:g} s", s1, " s", s1 is not None and s1 <= SINGLE_FLOOR_S),
-        (
-            f"bi-layer >= {REDUCTION_FLOOR_PCT:g} % faster than single",
-            red1,
-            " %",
-            red1 is not None and red1 >= REDUCTION_FLOOR_PCT,
-        ),
-    ]
-    for label, value, unit, ok in floors:
-        shown = "no successful run" if value is None else f"{value:.3f}{unit}"
-        print(f"  {'PASS' if ok else 'FAIL'}  {label}: {shown}")
+    print("\nfloors:")
+    for label, med in (("wall", medians), ("cpu", cpu_medians)):
+        b1, s1 = med.get((first, "bilayer")), med.get((first, "single"))
+        floors = [
+            (
+                f"{first} bi-layer median <= {BILAYER_FLOOR_S:g} s",
+                b1,
+                " s",
+                b1 is not None and b1 <= BILAYER_FLOOR_S,
+            ),
+            (
+                f"{first} single median <= {SINGLE_FLOOR_S:g} s",
+                s1,
+                " s",
+                s1 is not None and s1 <= SINGLE_FLOOR_S,
+            ),
+        ]
+        for case in cases:
+            b, s = med.get((case.name, "bilayer")), med.get((case.name, "single"))
+            red = None if (b is None or s is None) else reduction(s, b)
+            floors.append(
+                (
+                    f"{case.name} bi-layer >= {REDUCTION_FLOOR_PCT:g} % faster than single",
+                    red,
+                    " %",
+                    red is not None and red >= REDUCTION_FLOOR_PCT,
+                )
+            )
+        for text, value, unit, ok in floors:
+            shown = "no successful run" if value is None else f"{value:.3f}{unit}"
+            print(f"  {'PASS' if ok else 'FAIL'}  [{label:4s}] {text}: {shown}")
 
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(
             json.dumps(
-                {f"{c}/{m}": {"wall_time_s": t, "F": F[(c, m)]} for (c, m), t in times.items()}, indent=2
+                {
+                    f"{c}/{m}": {"wall_time_s": t, "cpu_time_s": cpu[(c, m)], "F": F[(c, m)]}
+                    for (c, m), t in times.items()
+                },
+                indent=2,
             )
             + "\n"
         )

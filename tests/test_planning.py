@@ -355,3 +355,173 @@ def test_unknown_method_is_refused(case1) -> None:
 
     with pytest.raises(ValueError, match="unknown planning method"):
         api.plan(case1, method="fast")
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Speed-ups that must not change answers
+# ----------------------------------------------------------------------------------------------------------
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.booleans())
+def test_first_feasible_with_groups_matches_brute_force(seed: int, use_limit: bool) -> None:
+    """One candidate per arm-1 group and round: the choice is still the brute-force minimiser."""
+    from taccs.planning.branches import ARM1_GROUP
+
+    rng = np.random.default_rng(seed)
+    n = 6
+    values = rng.random((n, N_COMBOS))
+    cheap = rng.random((n, N_COMBOS)) < 0.8
+    arm1_bad = rng.random((n, 8)) < 0.6
+    pair_ok = rng.random((n, N_COMBOS)) < 0.5
+    truth = pair_ok & ~np.repeat(arm1_bad, 8, axis=1)
+    limit = rng.random(n) * 1.2 if use_limit else None
+
+    def expensive(r: np.ndarray, k: np.ndarray):  # noqa: ANN202
+        # Within one call, a row never gets two combinations of the same arm-1 group.
+        pairs = list(zip(r.tolist(), (k // 8).tolist(), strict=True))
+        assert len(pairs) == len(set(pairs))
+        known = np.zeros((n, N_COMBOS), dtype=bool)
+        bad = arm1_bad[r, k // 8]
+        known[r[bad][:, None], (k[bad] // 8)[:, None] * 8 + np.arange(8)] = True
+        return truth[r, k], known
+
+    choice, best = first_feasible(values, cheap, expensive, limit=limit, group=ARM1_GROUP)
+    ok = cheap & truth
+    if limit is not None:
+        ok &= values < limit[:, None]
+    brute = np.where(ok, values, np.inf)
+    for i in range(n):
+        assert choice[i] == (-1 if np.isinf(brute[i]).all() else int(np.argmin(brute[i])))
+        assert best[i] == brute[i].min()
+
+
+def test_single_call_motion_screen_matches_samples(case1) -> None:
+    """motion_clear_single_call equals the minimum of the lower bounds at its samples (brute force)."""
+    from taccs.planning.safety import motion_clear_single_call, target_clearance
+
+    rng = np.random.default_rng(5)
+    lo, hi = case1.bounds[:, 0], case1.bounds[:, 1]
+    bs = solve_branches(case1, lo + rng.random((30, 6)) * (hi - lo))
+    q = bs.q[bs.valid][:25]
+    thr, n = case1.clearance_threshold, 9
+    ok, arm1 = motion_clear_single_call(case1, case1.q_start, q, thr, n)
+    sig = np.linspace(0.0, 1.0, n)
+    for i in range(len(q)):
+        (a1, b1), (a2, b2) = motion_segments(case1.q_start, q[i])
+        lb1 = target_clearance(case1, a1 + sig[1:, None] * (b1 - a1))
+        lb2 = target_clearance(case1, a2 + sig[1:-1, None] * (b2 - a2))
+        assert arm1[i] == (lb1.min() < thr)
+        assert ok[i] == (lb1.min() >= thr and lb2.min() >= thr)
+
+
+def test_lazy_polish_returns_screened_improvement() -> None:
+    """The polish of a kinked objective under a screen: never worse than the start, always screened."""
+    from taccs.planning.single import lazy_polish
+
+    target = np.array([0.8, 0.2, 0.5])
+
+    def cheap(u: np.ndarray) -> np.ndarray:  # a max of |.|: kinks like the shortest-time objective
+        return np.max(np.abs(u - target), axis=1) + 0.1 * np.sum(np.abs(u - target), axis=1)
+
+    def screen(u: np.ndarray) -> np.ndarray:  # the unconstrained optimum is screened out
+        return u[:, 0] <= 0.6
+
+    u0 = np.array([0.3, 0.6, 0.4])
+    u, f, _ = lazy_polish(cheap, screen, u0, float(cheap(u0[None])[0]), PlannerSettings())
+    assert screen(u[None])[0]
+    assert f <= float(cheap(u0[None])[0])
+    assert f == pytest.approx(float(cheap(u[None])[0]))
+    assert f < 0.5 * float(cheap(u0[None])[0])  # it got most of the way to the screened optimum
+
+
+def test_single_polish_is_certified_and_not_worse(case1) -> None:
+    """The single planner's polish (several starts) never returns a worse or uncertified plan than its PSO."""
+    import taccs.planning.api as api
+    from taccs.planning.objectives import f_s
+    from taccs.planning.safety import certify_motion
+    from taccs.planning.single import objective_settings
+
+    plan = api.plan(
+        case1, method="single", seed=PLAN_SEEDS["case1"], settings=PlannerSettings(polish_starts=2)
+    )
+    pso_only = api.plan(
+        case1, method="single", seed=PLAN_SEEDS["case1"], settings=PlannerSettings(polish=False)
+    )
+    obj = objective_settings(case1)
+    qs, qt = plan.q_start, plan.q_target
+    f_plan = float(f_s(qs[:6], qt[:6], qs[6:], qt[6:], plan.T_A1, plan.T_A2, obj))
+    assert plan.objective == pytest.approx(f_plan)
+    assert plan.objective <= pso_only.objective + 1e-12
+    assert plan.objectives["single"]["polished"] <= plan.objectives["single"]["pso"] + 1e-12
+    assert certify_motion(case1, qs, qt).ok
+    _independent_check(case1, plan)
+
+
+def test_layer1_gate_keeps_the_global_best_motion_clear(case2) -> None:
+    """With the gate (the default) the layer-1 global best passes the sampled motion screen (case 2's seed 0
+    failed the paper's global judgement without it)."""
+    from taccs.planning.bilayer import layer1
+    from taccs.planning.safety import motion_clear_single_call
+
+    st = PlannerSettings()
+    rng = np.random.default_rng(np.random.SeedSequence(0).spawn(st.max_restarts + 2)[0])
+    r1 = layer1(case2, rng, st, [])
+    thr = case2.clearance_threshold + st.safety.search_margin
+    for q in (r1.q_pso, r1.q_pol):
+        ok, _ = motion_clear_single_call(case2, case2.q_start, q[None], thr, st.layer1_gate_samples)
+        assert ok[0]
+    assert r1.f_pol <= r1.pso.f + 1e-12
+
+
+def test_primed_samples_change_no_certificate() -> None:
+    """certify_motion hands the bisection its initial samples: the certificate is the one of a fresh run."""
+    from taccs.planning.safety import _primed
+
+    def d(s: np.ndarray):  # noqa: ANN202 - 3-Lipschitz, dips to 0.06 between samples
+        return 0.3 - np.maximum(0.0, 0.24 - 3.0 * np.abs(s - 0.41)), ["p"] * s.size
+
+    sig0 = np.linspace(0.0, 1.0, 9)
+    lb0, lab0 = d(sig0)
+    calls = []
+
+    def counted(s: np.ndarray):  # noqa: ANN202
+        calls.append(s.size)
+        return d(s)
+
+    fresh = certify_path(d, 3.0, 0.05, initial_samples=9, report_tol=1e-3)
+    primed = certify_path(_primed(counted, sig0, lb0, lab0), 3.0, 0.05, initial_samples=9, report_tol=1e-3)
+    assert primed == fresh
+    assert sum(calls) == fresh.n_samples - sig0.size  # the initial samples were not evaluated again
+
+
+def test_feasible_start_rows_are_ranked_and_pass(case1) -> None:
+    """Monte-Carlo starting points: best objective first, each passing the check it was asked for."""
+    from taccs.planning.safety import motion_clear, motion_clear_single_call, target_clearance
+    from taccs.planning.single import feasible_start, objective_settings, single_cheap
+
+    st = PlannerSettings(init_samples=256, single_init_samples=256)
+    obj = objective_settings(case1)
+    thr = case1.clearance_threshold + st.safety.search_margin
+    rows = feasible_start(case1, 4, np.random.default_rng(1), thr, st)
+    assert rows is not None and rows.shape[1] == 8
+    obj_rows = []
+    for r in rows:
+        bs = solve_branches(case1, r[:6])
+        # Some branch combination of the pose passes the sampled motion check with these (shortest) times.
+        good = [
+            c
+            for c in np.flatnonzero(bs.valid[0])
+            if motion_clear(case1, case1.q_start, bs.q[0, c][None], thr, st.safety)[0]
+        ]
+        assert good
+        obj_rows.append(min(single_cheap(case1, case1.q_start, obj, r[None, :6], c)[0] for c in good))
+    assert np.all(np.diff(obj_rows) >= -1e-9)
+    poses = feasible_start(case1, 3, np.random.default_rng(2), thr, st, layer1=True, check="gate")
+    assert poses is not None and poses.shape[1] == 6
+    for p in poses:
+        bs = solve_branches(case1, p)
+        idx = np.flatnonzero(bs.valid[0])
+        q = bs.q[0, idx]
+        ok = target_clearance(case1, q) >= thr
+        for n_gate in (st.layer1_gate_samples, st.layer1_gate_fine):
+            ok[ok] = motion_clear_single_call(case1, case1.q_start, q[ok], thr, n_gate)[0]
+        assert ok.any()

@@ -7,16 +7,44 @@ the target joints lie in their ranges D, and the clearance at the target configu
 (certified lower bound, asked with ``safety.search_margin``). One more cheap condition is checked here rather
 than failing later: T_min,A1 + T_min,A2 <= T_max (the shortest times the velocity / acceleration limits allow
 must fit in T_max, else layer 2 has no solution). With ``PlannerSettings.polish`` the best particle is then
-refined by SLSQP (branch fixed, same constraints, finite differences batched).
+refined by SLSQP (branch fixed, same constraints, finite differences batched, ``layer1_polish_iters``
+iterations); if the polished pose fails the gate below, the points back towards the PSO's are screened in one
+batched call and the best that passes is kept.
+
+**Deviation from Algorithm A2: the global-best gate** (``PlannerSettings.layer1_gate_samples``, default 9, and
+``layer1_gate_fine``, default 33; ``layer1_gate_samples=0`` restores the paper's layer 1). Algorithm A2 checks
+the motion only after layer 1 has converged (the global judgement, lines 29-33). On both cases the swarm then
+often converges onto a target whose *motion* collides (seen: case 1 seeds 1 and 9, half of case 2's seeds,
+with the judgement finding a lower bound of 0 m at sampled points of arm 2's segment), and the whole of layer
+1 must be re-run, several times slower than a run that passes. Here a candidate that would become the new
+global best must also pass the sampled clearance along its motion at ``layer1_gate_samples`` points per arm,
+then (if it passes) at ``layer1_gate_fine`` points, each stage one batched call
+(:func:`taccs.planning.safety.motion_clear_single_call`; 33 is the certification's first grid). If it fails,
+the particle's next branch combination is tried (at most ``max_certifications`` gate checks per iteration; a
+failure due to arm 1 rules out all 8 combinations with that arm-1 solution). Personal bests, the stopping
+rule and the PSO settings are the paper's; only the global best is restricted to screened targets, so the
+judgement rarely fails (with 9 samples alone, case 2 still failed it on 3 of 10 seeds, at sigma 0.8125 of arm
+2's segment, between the samples). The gate is a screen, not a certificate: the judgement still certifies the
+returned motion. If no candidate passes the gate within ``2 patience + 2`` iterations, layer 1 goes on as a
+re-run (below).
+
+**Initial swarm** (Algorithm A2 leaves it open): a third of the swarm (``layer1_init``) starts at the best of
+``init_samples`` Monte-Carlo poses by f_B-1 that pass DI_E and the gate
+(:func:`taccs.planning.single.feasible_start`), the rest uniformly at random. On case 1 this halved layer 1's
+time (fewer iterations before the stopping rule fires) and narrowed the spread of f_B-1 over seeds (max
+3.65 -> 3.10 over 10 seeds).
 
 **Global judgement** (A2 lines 29-33): the clearance along both arms' motions (straight joint segments,
 whatever the times) is certified over the whole motion, self-collision included
-(:func:`taccs.planning.safety.certify_motion`). If it fails, layer 1 is run again with a new seed and the
-failed solution excluded (its branch combination within ``exclusion_radius`` of its pose), at most
-``max_restarts`` times; then :class:`~taccs.errors.PlanningError` names the constraint. Before re-running, the
-swarm's other personal bests (the next layer-1 solutions, least f_B-1 first) are tried; the re-runs also
-require the sampled clearance along the motion inside layer 1 (:func:`taccs.planning.safety.motion_clear`):
-without it the swarm tends to return to the same failing basin (seen on case 2).
+(:func:`taccs.planning.safety.certify_motion`). If it fails, the swarm's other personal bests (the next
+layer-1 solutions, least f_B-1 first, screened by :func:`taccs.planning.safety.motion_clear`) are certified
+(at most ``max_alternatives``), and if none passes layer 1 is run again with a new seed and the failed
+solution excluded (its branch combination within ``exclusion_radius`` of its pose), at most ``max_restarts``
+times; then :class:`~taccs.errors.PlanningError` names the constraint. A re-run starts half its swarm at
+Monte-Carlo points whose sampled motion passes (:func:`taccs.planning.single.feasible_start`) and its gate
+gets a second stage at ``safety.loop_samples_fine`` points per arm; without the gate (the paper's layer 1) a
+re-run requires the sampled motion clearance of every candidate instead: without either the swarm tends to
+return to the same failing basin (seen on case 2).
 
 **Layer 2** (A2 lines 35-84): two independent one-variable PSOs (``case.pso["layer2"]``), T_A1 minimising
 Eq. 12 and T_A2 minimising Eq. 13, subject to the velocity / acceleration limits (closed forms) and
@@ -42,12 +70,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taccs.errors import PlanningError
-from taccs.planning.branches import SwarmTracker, arm1_known_bad, combo_slots, first_feasible, solve_branches
+from taccs.planning.branches import (
+    ARM1_GROUP,
+    SwarmTracker,
+    arm1_known_bad,
+    combo_slots,
+    first_feasible,
+    row_check,
+    solve_branches,
+)
 from taccs.planning.objectives import ObjectiveSettings, f_b1, f_b2
 from taccs.planning.plan import Plan, PlannerSettings, make_plan
 from taccs.planning.pso import PSOResult, PSOSettings, pso_minimize
-from taccs.planning.safety import motion_clear, motion_clear_detail, target_clearance, target_clearance_detail
+from taccs.planning.safety import (
+    motion_clear,
+    motion_clear_detail,
+    motion_clear_single_call,
+    target_clearance,
+    target_clearance_detail,
+)
 from taccs.planning.single import (
+    BACKTRACK_FRACTIONS,
     CertificationCache,
     Progress,
     arm_limits_ok,
@@ -110,8 +153,10 @@ def layer1(
         settings: planner settings.
         exclusions: (branch combination, pose scaled to [0, 1]) of solutions rejected by the judgement.
         progress: ``progress("layer1", iteration, best)``.
-        motion_check: also require the sampled clearance along the motion (:func:`motion_clear`), used
-            when layer 1 is re-run after a failed judgement.
+        motion_check: the re-run mode after a failed judgement: half the swarm starts at Monte-Carlo points
+            whose sampled motion clearance passes, and the gate gets a fine second stage
+            (``safety.loop_samples_fine``); without the gate every candidate's sampled motion clearance
+            (:func:`motion_clear`) is required instead.
         iteration_offset: added to the iteration numbers reported to ``progress`` (earlier attempts).
 
     Raises:
@@ -127,6 +172,13 @@ def layer1(
     tracker = SwarmTracker(pso_st.n_particles, "layer1", progress, iteration_offset)
     start_lb = float(target_clearance(case, qs[None])[0])
     stats = {"ik": 0, "limits": 0, "clearance": 0, "certification": 1}
+    # The global-best gate (a deviation from Algorithm A2, see the module docstring); in a re-run it has a
+    # second, finer stage. Without the gate a re-run checks the sampled motion of every candidate instead.
+    gate = settings.layer1_gate_samples > 0
+    fine = settings.layer1_gate_fine
+    if motion_check:
+        fine = max(fine, settings.safety.loop_samples_fine)
+    all_motion = motion_check and not gate
 
     def evaluate(pose: NDArray[np.float64], limit: NDArray | None):
         bs = solve_branches(case, pose)
@@ -145,7 +197,7 @@ def layer1(
             r: NDArray[np.intp], c: NDArray[np.intp]
         ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
             # A failure due to arm 1 alone rules out all 8 combinations with that arm-1 solution.
-            if motion_check:
+            if all_motion:
                 ok, arm1_fails = motion_clear_detail(case, qs, bs.q[r, c], thr, settings.safety)
             else:
                 lb, arm1_fails = target_clearance_detail(case, bs.q[r, c], thr)
@@ -153,17 +205,63 @@ def layer1(
             stats["clearance"] += int(ok.sum())
             return ok, arm1_known_bad(valid.shape, r, c, arm1_fails)
 
-        choice, best = first_feasible(values, cheap, expensive, limit=limit)
-        return bs, choice, best
+        choice, best = first_feasible(values, cheap, expensive, limit=limit, group=ARM1_GROUP)
+        return bs, choice, best, values, cheap, expensive
 
     # Mirror of the personal bests' positions (the PSO keeps them private): the fallbacks of the judgement.
     pb_x = np.zeros((pso_st.n_particles, 6))
     pb_q = np.zeros((pso_st.n_particles, 12))
     pb_c = np.full(pso_st.n_particles, -1)
 
+    def gate_batch(q: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        # Coarse stage for all (one call), the fine stage for those that pass (one call).
+        ok, arm1 = motion_clear_single_call(case, qs, q, thr, settings.layer1_gate_samples)
+        idx = np.flatnonzero(ok)
+        if idx.size and fine > 0:
+            ok[idx], arm1[idx] = motion_clear_single_call(case, qs, q[idx], thr, fine)
+        return ok, arm1
+
+    def gate_ok(q: NDArray[np.float64]) -> tuple[bool, bool]:
+        ok, arm1 = gate_batch(q[None])
+        return bool(ok[0]), bool(arm1[0])
+
     def objective(x: NDArray[np.float64]):
         n = x.shape[0]
-        bs, choice, best = evaluate(x, tracker.personal_best[:n] if settings.prune else None)
+        limit = tracker.personal_best[:n] if settings.prune else None
+        bs, choice, best, values, cheap, expensive = evaluate(x, limit)
+        if gate:
+            # Deviation from Algorithm A2 (documented in the module docstring): a candidate that would become
+            # the global best must also pass the coarse sampled clearance along its motion; if not, the
+            # particle's next branch combination is tried (as the single-layer planner does with its
+            # certification), so the swarm does not converge onto a target the judgement rejects.
+            excluded = np.zeros_like(cheap)
+            n_gate = 0
+            while True:
+                cand = np.flatnonzero((choice >= 0) & (best < tracker.global_best))
+                if cand.size == 0:
+                    break
+                i = int(cand[np.argmin(best[cand])])
+                if n_gate >= settings.max_certifications:
+                    choice[cand], best[cand] = -1, np.inf
+                    break
+                n_gate += 1
+                ok, arm1 = gate_ok(bs.q[i, choice[i]])
+                if ok:
+                    break
+                c = int(choice[i])
+                excluded[i, c] = True
+                if arm1:
+                    i1 = c // 8
+                    excluded[i, 8 * i1 : 8 * i1 + 8] = True
+                ci, bi = first_feasible(
+                    values[i : i + 1],
+                    cheap[i : i + 1],
+                    row_check(expensive, i),
+                    limit=None if limit is None else limit[i : i + 1],
+                    excluded=excluded[i : i + 1],
+                    group=ARM1_GROUP,
+                )
+                choice[i], best[i] = ci[0], bi[0]
         feasible = choice >= 0
         q_chosen = bs.q[np.arange(n), np.maximum(choice, 0)]
         better = feasible & (best < tracker.personal_best[:n])
@@ -171,15 +269,35 @@ def layer1(
         tracker.update(best, feasible)
         return best, feasible, {"combo": choice, "q": q_chosen}
 
+    # Part of the swarm starts at Monte-Carlo points ranked by f_B-1 that meet the constraints (a documented
+    # initialisation; Algorithm A2 leaves it open): in a re-run those whose sampled motion passes (hard to
+    # meet by chance), else those that pass DI_E and the gate (``layer1_init``).
     initial = None
     if motion_check:
-        # The re-runs' constraint is hard to meet by chance: start half the swarm at Monte-Carlo points that
-        # meet it (as the single-layer planner does).
         initial = feasible_start(
-            case, int(np.ceil(0.5 * pso_st.n_particles)), rng, thr, settings, start_lb, layer1=True
+            case, int(np.ceil(0.5 * pso_st.n_particles)), rng, thr, settings, layer1=True, check="motion"
+        )
+    elif settings.layer1_init > 0:
+        initial = feasible_start(
+            case,
+            int(np.ceil(settings.layer1_init * pso_st.n_particles)),
+            rng,
+            thr,
+            settings,
+            layer1=True,
+            check="gate" if gate else "target",
         )
     try:
-        res = pso_minimize(objective, case.bounds, pso_st, rng=rng, initial=initial)
+        res = pso_minimize(
+            objective,
+            case.bounds,
+            pso_st,
+            rng=rng,
+            initial=initial,
+            # With the gate a run may find no candidate whose motion passes; the caller then re-runs layer 1
+            # from Monte-Carlo points that do (motion_check), so do not spend max_iter on it.
+            max_iter_infeasible=(2 * pso_st.patience + 2) if gate and not motion_check else None,
+        )
     except PlanningError as exc:
         if exc.constraint == "feasibility":
             raise no_feasible_error(case, "layer 1 (Eq. 11)", stats, tracker.iteration) from None
@@ -200,12 +318,27 @@ def layer1(
             g = np.stack([target_clearance(case, q, cap=cap) - thr, case.T_max - t_need], axis=1)
             return f, g
 
-        u, f = slsqp_polish(polish_batch, np.clip((res.x - lo) / span, 0.0, 1.0), settings)
+        u0 = np.clip((res.x - lo) / span, 0.0, 1.0)
+        u, f = slsqp_polish(polish_batch, u0, settings, max_iter=settings.layer1_polish_iters)
         if f < f_pol:
-            pose = lo + u * span
-            q = solve_branches(case, pose[None]).q[0, combo]
-            if not motion_check or motion_clear(case, qs, q[None], thr, settings.safety, start_lb)[0]:
-                pose_pol, q_pol, f_pol = pose, q, f
+            # The polished target must pass the same motion screening as the PSO's. SLSQP only sees DI_E, so
+            # its point may fail; then the points on the way back to the PSO's (BACKTRACK_FRACTIONS) are
+            # screened in one batched call and the best that passes is taken.
+            fr = np.asarray(BACKTRACK_FRACTIONS)
+            pts = u0[None] + fr[:, None] * (u - u0)[None]
+            fp, gp = polish_batch(pts)
+            idx = np.flatnonzero(np.isfinite(fp) & np.all(gp >= 0.0, axis=1) & (fp < f_pol))
+            if idx.size:
+                q_idx = solve_branches(case, lo + pts[idx] * span).q[:, combo]
+                if all_motion:
+                    ok = motion_clear(case, qs, q_idx, thr, settings.safety, start_lb)
+                elif gate:
+                    ok = gate_batch(q_idx)[0]
+                else:
+                    ok = np.ones(idx.size, dtype=bool)
+                if np.any(ok):
+                    k = int(np.flatnonzero(ok)[np.argmin(fp[idx[ok]])])
+                    pose_pol, q_pol, f_pol = lo + pts[idx[k]] * span, q_idx[k], float(fp[idx[k]])
     out = Layer1Result(res, combo, q_pso, pose_pol, q_pol, f_pol)
     for i in np.argsort(tracker.personal_best):
         f = float(tracker.personal_best[i])
@@ -321,7 +454,9 @@ def plan_bilayer(
                 iteration_offset=l1_iterations,
             )
         except PlanningError as exc:
-            if attempt == 0:
+            # Without the gate the paper's layer 1 found no feasible pose at all: nothing to re-run. With it,
+            # the poses may exist but no motion passed the gate: the re-runs start from points that do.
+            if attempt == 0 and (st.layer1_gate_samples == 0 or exc.constraint != "feasibility"):
                 raise
             failure = (exc.constraint or "clearance", str(exc))
             continue
@@ -333,21 +468,22 @@ def plan_bilayer(
         for pose, q, f in candidates:
             cert = certify(q)
             if cert.ok:
-                chosen = (pose, q, f, cert, r1.combo)
+                chosen = (pose, q, f, cert, r1.combo, float(r1.pso.f))
                 break
             failure = (cert.constraint, cert.reason)
             exclusions.append((r1.combo, np.clip((pose - lo) / span, 0.0, 1.0)))
-        if chosen is None and r1.alternatives:
-            # Before re-running layer 1: the swarm's other personal bests, least f_B-1 first, screened with
-            # the cheap sampled check and certified (at most ``max_alternatives``).
-            alts = r1.alternatives
+        # Before re-running layer 1: the swarm's other personal bests, least f_B-1 first, within
+        # ``alternative_rtol`` of the PSO's best (a much worse one would cost more F than a re-run costs
+        # time), screened with the sampled check and certified (at most ``max_alternatives``).
+        alts = [a for a in r1.alternatives if a[0] <= (1.0 + st.alternative_rtol) * float(r1.pso.f)]
+        if chosen is None and alts:
             q_alt = np.array([a[2] for a in alts])
             ok = motion_clear(case, qs, q_alt, thr_search, st.safety, start_lb)
             for k in np.flatnonzero(ok)[: st.max_alternatives]:
                 f, pose, q, combo = alts[k]
                 cert = certify(q)
                 if cert.ok:
-                    chosen = (pose, q, f, cert, combo)
+                    chosen = (pose, q, f, cert, combo, f)
                     break
         if chosen is not None:
             break
@@ -360,7 +496,7 @@ def plan_bilayer(
             f"case {case.name}: global judgement failed {st.max_restarts + 1} times; last: {failure[1]}",
             constraint=failure[0] or "clearance",
         )
-    pose, q_t, f1, cert, combo = chosen
+    pose, q_t, f1, cert, combo, f1_pso = chosen
 
     t1_opt, t2_opt, ok = best_times(case, qs, q_t, obj)
     if not ok:  # pragma: no cover - layer 1 enforces T_min,A1 + T_min,A2 <= T_max
@@ -393,7 +529,7 @@ def plan_bilayer(
     i1, i2 = combo_slots(combo)
     history = {"layer1": r1.pso.history.tolist()}
     iterations = {"layer1": int(l1_iterations)}
-    objectives = {"layer1": {"pso": float(r1.pso.f), "polished": float(f1)}}
+    objectives = {"layer1": {"pso": f1_pso, "polished": float(f1)}}
     for k, r in enumerate(r2):
         name = f"layer2_arm{k + 1}"
         history[name] = [] if r.pso is None else r.pso.history.tolist()

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from taccs.kinematics.pose import frame2_pose
 
 __all__ = [
+    "ARM1_GROUP",
     "N_ARM_BRANCHES",
     "N_COMBOS",
     "BranchSet",
@@ -43,6 +44,7 @@ __all__ = [
     "arm1_known_bad",
     "combo_slots",
     "first_feasible",
+    "row_check",
     "solve_branches",
 ]
 
@@ -52,8 +54,12 @@ N_ARM_BRANCHES = 8
 N_COMBOS = N_ARM_BRANCHES * N_ARM_BRANCHES
 #: Candidates per unresolved particle in the first round of :func:`first_feasible`, and the growth per round:
 #: fewer, larger batched checks (a check call has a fixed cost) against a few checks of losing candidates.
-FIRST_ROUND_WIDTH = 1
-ROUND_GROWTH = 2
+FIRST_ROUND_WIDTH = 4
+ROUND_GROWTH = 4
+
+#: Group of each combination for :func:`first_feasible`'s ``group``: its arm-1 branch slot (a failure due to
+#: arm 1 alone rules out the whole group).
+ARM1_GROUP = np.arange(N_COMBOS) // N_ARM_BRANCHES
 
 #: expensive_check(particles (k,), combos (k,)) -> passes (k,) bool, or (passes, known_bad (N, C) bool): the
 #: second lists further (particle, combination) pairs the check has shown to fail (e.g. every combination that
@@ -127,6 +133,7 @@ def first_feasible(
     expensive: ExpensiveCheck | None = None,
     limit: ArrayLike | None = None,
     excluded: ArrayLike | None = None,
+    group: ArrayLike | None = None,
 ) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """Per row, the column of least value among those that pass every check (see the module docstring).
 
@@ -139,6 +146,10 @@ def first_feasible(
         limit: optional per-row bound, shape (N,): columns with ``value >= limit`` are never checked and
             never chosen (they could not improve a personal best).
         excluded: optional (N, C) bool of pairs to treat as infeasible (e.g. rejected by certification).
+        group: optional (C,) or (N, C) int: columns of one group often fail together (e.g. the 8
+            combinations sharing an arm-1 IK solution, which ``known_bad`` then rules out), so a round
+            checks at most one column per group and row (its least-valued untried one). The choice is the
+            same; fewer checks are wasted.
 
     Returns:
         ``choice``: chosen column per row, shape (N,), -1 where none qualifies; ``best``: its value (inf
@@ -150,64 +161,91 @@ def first_feasible(
         ok &= ~np.asarray(excluded, dtype=bool)
     if limit is not None:
         ok &= v < np.asarray(limit, dtype=float)[:, None]
-    n, _ = v.shape
-    key = np.where(ok, v, np.inf)
-    order = np.argsort(key, axis=1, kind="stable")
-    n_ok = ok.sum(axis=1)
+    n, n_col = v.shape
     choice = np.full(n, -1, dtype=np.intp)
     rows = np.arange(n)
     if expensive is None:
-        has = n_ok > 0
-        choice[has] = order[has, 0]
+        key = np.where(ok, v, np.inf)
+        has = ok.any(axis=1)
+        choice[has] = np.argmin(key[has], axis=1)
     else:
+        grp = None if group is None else np.broadcast_to(np.asarray(group, dtype=np.intp), v.shape)
         avail = ok.copy()
-        pending = n_ok > 0
+        passed = np.zeros_like(ok)
+        pending = avail.any(axis=1)
         width = FIRST_ROUND_WIDTH
-        while np.any(pending):
+        while True:
+            # Resolve the rows whose least-valued passing column is below every untried one (or that have
+            # nothing left to try): that column is the feasible minimiser.
+            best_pass = np.where(passed, v, np.inf).min(axis=1)
+            low_avail = np.where(avail, v, np.inf).min(axis=1)
+            done = pending & (best_pass <= low_avail)
+            if np.any(done):
+                d = rows[done]
+                has = np.isfinite(best_pass[d])
+                choice[d[has]] = np.argmin(np.where(passed[d[has]], v[d[has]], np.inf), axis=1)
+                pending &= ~done
+            if not np.any(pending):
+                break
             r = rows[pending]
-            # Round: the `width` least-valued untried candidates of every unresolved particle in one batched
-            # call; the first that passes (in objective order) wins. The width doubles per round, so a
-            # particle whose best combinations fail costs few calls; most (resolved by their first) cost one.
-            sub = np.where(avail[r], v[r], np.inf)
-            w = min(width, sub.shape[1])
+            # Round: the `width` least-valued untried candidates (below the row's best passing value) of
+            # every unresolved particle in one batched call. The width doubles per round, so a particle
+            # whose best combinations fail costs few calls; most (resolved by their first) cost one.
+            sub = np.where(avail[r] & (v[r] < best_pass[r, None]), v[r], np.inf)
+            if grp is not None:
+                # Only the least-valued untried column of each group.
+                # Columns by value, then stably by group: the first of each group run is its least-valued.
+                order = np.argsort(sub, axis=1, kind="stable")
+                by_group = np.argsort(np.take_along_axis(grp[r], order, axis=1), axis=1, kind="stable")
+                cols = np.take_along_axis(order, by_group, axis=1)
+                g_run = np.take_along_axis(grp[r], cols, axis=1)
+                head = np.ones_like(g_run, dtype=bool)
+                head[:, 1:] = g_run[:, 1:] != g_run[:, :-1]
+                first_of_group = np.zeros_like(head)
+                np.put_along_axis(first_of_group, cols, head, axis=1)
+                sub = np.where(first_of_group, sub, np.inf)
+            w = min(width, n_col)
             part = (
                 np.argpartition(sub, w - 1, axis=1)[:, :w]
-                if w < sub.shape[1]
-                else np.tile(np.arange(w), (r.size, 1))
+                if w < n_col
+                else np.tile(np.arange(n_col), (r.size, 1))
             )
             vals = np.take_along_axis(sub, part, axis=1)
-            srt = np.argsort(vals, axis=1, kind="stable")
-            cand = np.take_along_axis(part, srt, axis=1)
-            take = np.isfinite(np.take_along_axis(vals, srt, axis=1))
-            rr = np.repeat(r, w)[take.ravel()]
-            cc = cand.ravel()[take.ravel()]
-            kk = np.tile(np.arange(w), r.size)[take.ravel()]
+            take = np.isfinite(vals)
+            rr = np.repeat(r, part.shape[1])[take.ravel()]
+            cc = part.ravel()[take.ravel()]
             out = expensive(rr, cc)
             known_bad = None
             if isinstance(out, tuple):
                 out, known_bad = out
-            passed = np.asarray(out, dtype=bool)
-            if passed.shape != rr.shape:
+            ok_rc = np.asarray(out, dtype=bool)
+            if ok_rc.shape != rr.shape:
                 raise ValueError(
-                    f"first_feasible: expensive check returned shape {passed.shape}, not {rr.shape}"
+                    f"first_feasible: expensive check returned shape {ok_rc.shape}, not {rr.shape}"
                 )
             avail[rr, cc] = False
+            passed[rr[ok_rc], cc[ok_rc]] = True
             if known_bad is not None:
                 avail &= ~np.asarray(known_bad, dtype=bool)
-            first = np.full(n, np.iinfo(np.intp).max)
-            np.minimum.at(first, rr[passed], kk[passed])
-            won = first < np.iinfo(np.intp).max
-            kpos = np.flatnonzero(passed)
-            # The winner of a row is its passing candidate of least rank in this round.
-            win_c = np.full(n, -1, dtype=np.intp)
-            sel = kpos[kk[kpos] == first[rr[kpos]]]
-            win_c[rr[sel]] = cc[sel]
-            choice[won] = win_c[won]
-            pending &= ~won
-            pending &= avail.any(axis=1)
             width *= ROUND_GROWTH
     best = np.where(choice >= 0, v[rows, np.maximum(choice, 0)], np.inf)
     return choice, best
+
+
+def row_check(expensive: ExpensiveCheck, i: int) -> ExpensiveCheck:
+    """The expensive check of particle ``i`` alone, for :func:`first_feasible` on the single row ``i``.
+
+    Rows passed in (all 0) are mapped to ``i``; a ``known_bad`` (N, C) answer is cut down to row ``i``.
+    """
+
+    def check(r: NDArray[np.intp], c: NDArray[np.intp]):  # noqa: ANN202
+        out = expensive(np.full_like(r, i), c)
+        if isinstance(out, tuple):
+            passed, known_bad = out
+            return passed, np.asarray(known_bad)[i : i + 1]
+        return out
+
+    return check
 
 
 class SwarmTracker:

@@ -69,11 +69,20 @@ class PlannerSettings:
     """Settings of the planners beyond the case file (the case holds PSO settings, limits and weights).
 
     Attributes:
-        polish: after the PSO, refine the best particle with Nelder-Mead on the continuous variables, the IK
-            branch fixed, feasibility kept (issue 4 item 7 "quality"); the paper's PSO result is reported too.
-        polish_max_evals: function evaluations of one polish.
+        polish: after the PSO, refine the best particle(s) on the continuous variables, the IK branch fixed,
+            feasibility kept (issue 4 item 7 "quality"); the paper's PSO result is reported too.
+        polish_method: single: ``"lazy"`` (Nelder-Mead on the cheap objective, the clearance screened once
+            per round, :func:`taccs.planning.single.lazy_polish`) or ``"nelder-mead"`` (the clearance
+            screened at every evaluation; slow).
+        polish_rounds: single, ``"lazy"``: Nelder-Mead rounds (each ended by one batched screen).
+        polish_starts: single: polish up to this many distinct personal bests of the final swarm (the global
+            best first; "distinct": another branch combination or farther than ``exclusion_radius`` in
+            scaled pose) and keep the best certified result; 1 polishes the global best only.
+        polish_max_evals: function evaluations of one polish (bi-layer: SLSQP iterations cap
+            ``layer1_polish_iters`` instead).
         polish_xatol: Nelder-Mead tolerance on the variables, as a fraction of each variable's range.
-        polish_fatol: Nelder-Mead tolerance on the objective.
+        polish_fatol: tolerance on the objective (the least improvement a polish round must make).
+        layer1_polish_iters: bi-layer: SLSQP iterations of the layer-1 polish.
         prune: skip the expensive clearance for IK branch combinations that could not improve their
             particle's personal best (the PSO's state is unchanged by this).
         max_certifications: single: certifications per PSO iteration (candidates that would become the global
@@ -82,8 +91,16 @@ class PlannerSettings:
             judgement of the clearance along the motion fails.
         max_alternatives: bi-layer: personal bests of the swarm certified after a failed judgement before
             layer 1 is re-run.
+        alternative_rtol: bi-layer: only personal bests with f_B-1 within this fraction of the PSO's best
+            are tried (a much worse one would cost more optimality than a re-run costs time).
         exclusion_radius: bi-layer: a rejected layer-1 solution excludes its branch combination within this
             distance, in variables scaled to [0, 1] by their bounds.
+        layer1_gate_samples: bi-layer: path samples per arm of the sampled clearance check that a layer-1
+            candidate must pass to become the global best (a deviation from Algorithm A2, which checks the
+            motion only in the global judgement after layer 1; see :mod:`taccs.planning.bilayer`); 0 turns
+            the check off (the paper's layer 1).
+        layer1_gate_fine: bi-layer: samples per arm of a second stage of that check, run when the first
+            passes (0: none; re-runs use at least ``safety.loop_samples_fine``).
         parallel_layer2: run the two layer-2 optimisations in a thread pool.
         layer2_interval: bi-layer: the layer-2 search interval of T_Ai: ``"feasible"`` [T_min,Ai, T_Ai,max]
             (T_min from the velocity / acceleration limits, closed form) or ``"wide"``
@@ -92,23 +109,42 @@ class PlannerSettings:
         single_t_lower: single: lower bound of T_A1 and T_A2 in the search box [s].
         single_init: single: fraction of the swarm started at Monte-Carlo feasible points
             (:func:`taccs.planning.single.feasible_start`); 0 starts every particle uniformly at random.
+        layer1_init: bi-layer: fraction of the layer-1 swarm started at such points (ranked by f_B-1,
+            passing DI_E and the gate); 0: all uniformly at random (the re-runs always start half the swarm at
+            points whose sampled motion passes).
+        init_samples: bi-layer: poses drawn for those starting points (their IK and cheap constraints are one
+            batched evaluation).
+        single_init_samples: single: the same for the single-layer swarm (more: its polish starts from the
+            personal bests, so better starts lower F; 4096 poses cost about 0.1 s of IK).
+        init_max_checks: most (pose, branch combination) pairs clearance-checked for them.
         safety: clearance sampling and certification (:class:`taccs.planning.safety.SafetySettings`).
     """
 
     polish: bool = True
+    polish_method: str = "lazy"
+    polish_rounds: int = 3
+    polish_starts: int = 4
     polish_max_evals: int = 300
     polish_xatol: float = 1e-5
     polish_fatol: float = 1e-6
+    layer1_polish_iters: int = 10
     prune: bool = True
     max_certifications: int = 3
     max_restarts: int = 5
     max_alternatives: int = 3
+    alternative_rtol: float = 0.02
     exclusion_radius: float = 0.05
+    layer1_gate_samples: int = 9
+    layer1_gate_fine: int = 33
     parallel_layer2: bool = True
     layer2_interval: str = "feasible"
     layer2_lower: float = 0.01
     single_t_lower: float = 0.05
     single_init: float = 0.5
+    layer1_init: float = 0.34
+    init_samples: int = 1024
+    single_init_samples: int = 4096
+    init_max_checks: int = 256
     safety: SafetySettings = field(default_factory=SafetySettings)
 
     def __post_init__(self) -> None:
@@ -118,6 +154,17 @@ class PlannerSettings:
             )
         if self.max_restarts < 0 or self.polish_max_evals < 1:
             raise ValueError("PlannerSettings.max_restarts must be >= 0 and polish_max_evals >= 1")
+        if self.polish_method not in ("lazy", "nelder-mead"):
+            raise ValueError(
+                f"PlannerSettings.polish_method must be 'lazy' or 'nelder-mead', got {self.polish_method!r}"
+            )
+        for name in ("polish_starts", "polish_rounds", "layer1_polish_iters"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"PlannerSettings.{name} must be >= 1, got {getattr(self, name)}")
+        if self.layer1_gate_samples < 0 or self.layer1_gate_samples == 1:
+            raise ValueError(
+                f"PlannerSettings.layer1_gate_samples must be 0 (off) or >= 2, got {self.layer1_gate_samples}"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict (for JSON)."""

@@ -196,6 +196,7 @@ def pso_minimize(
     *,
     rng: np.random.Generator | int | None = None,
     initial: ArrayLike | None = None,
+    max_iter_infeasible: int | None = None,
 ) -> PSOResult:
     """Minimise ``objective`` over the box ``bounds`` with feasibility-aware PSO (Algorithms A1 / A2).
 
@@ -209,6 +210,8 @@ def pso_minimize(
         rng: a ``numpy.random.Generator`` or a seed for ``numpy.random.default_rng`` (None: fresh entropy).
         initial: optional known points, shape (k, dim) with k <= N_p, used as the first k initial positions;
             they must lie within the bounds.
+        max_iter_infeasible: give up (PlanningError "feasibility") after this many iterations without any
+            feasible particle (None: only ``settings.max_iter`` stops the run); for a caller with a fallback.
 
     Returns:
         :class:`PSOResult` with the best feasible point.
@@ -271,6 +274,8 @@ def pso_minimize(
         else:
             count = 1
         previous = fg
+        if max_iter_infeasible is not None and not np.isfinite(fg) and n_iter >= max_iter_infeasible:
+            break
         if count > settings.patience:
             reason = STOP_CONVERGED
             break

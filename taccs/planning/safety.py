@@ -24,9 +24,10 @@ distance (READING.md section 7). A plan returned by :func:`taccs.plan` instead c
   distances (``exact_distance_batch``); a value below the threshold there would contradict the certificate
   and raises.
 
-Inside the search loops the planners use the cheap :func:`motion_clear` / :func:`target_clearance` (lower
-bounds at a fixed number of path samples, not a certificate); only candidates that would be returned are
-certified.
+Inside the search loops the planners use the cheap :func:`motion_clear` / :func:`target_clearance` /
+:func:`motion_clear_single_call` (lower bounds at a fixed number of path samples, not a certificate); only
+candidates that would be returned are certified. :func:`certify_motion` evaluates its first sample grid once
+(for the reported minimum and as the bisection's start).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ __all__ = [
     "exact_recheck",
     "motion_clear",
     "motion_clear_detail",
+    "motion_clear_single_call",
     "motion_segments",
     "sampled_motion_clearance",
     "target_clearance",
@@ -369,11 +371,16 @@ def _segment_clear(
     qb: NDArray[np.float64],
     threshold: float,
     settings: SafetySettings,
+    stages: tuple[int, ...] | None = None,
 ) -> NDArray[np.bool_]:
-    """Lower bound >= threshold at the interior samples of segments qa -> qb (k, 12): coarse, then fine."""
+    """Lower bound >= threshold at the interior samples of segments qa -> qb (k, 12): coarse, then fine.
+
+    ``stages``: samples per segment of each stage (default ``(loop_samples, loop_samples_fine)``); a stage
+    only checks the segments that passed the previous ones.
+    """
     ok = np.ones(qa.shape[0], dtype=bool)
     d = qb - qa
-    for n in (settings.loop_samples, settings.loop_samples_fine):
+    for n in stages if stages is not None else (settings.loop_samples, settings.loop_samples_fine):
         idx = np.flatnonzero(ok)
         if idx.size == 0 or n < 3:
             continue
@@ -390,6 +397,7 @@ def motion_clear_detail(
     q_targets: ArrayLike,
     threshold: float,
     settings: SafetySettings,
+    stages: tuple[int, ...] | None = None,
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """In-loop check of the clearance at the target and along the motion (NOT a certificate), staged.
 
@@ -404,6 +412,8 @@ def motion_clear_detail(
 
     Args:
         q_start: shape (12,); q_targets: candidates, shape (k, 12) [rad]; threshold [m].
+        stages: samples per arm of each stage (default ``(loop_samples, loop_samples_fine)``; e.g.
+            ``(loop_samples,)`` for the coarse stage alone).
 
     Returns:
         ``ok`` (k,): the lower bound is >= threshold at every sample; ``arm1_fails`` (k,): the failure is due
@@ -421,7 +431,7 @@ def motion_clear_detail(
     if idx.size:
         ends, inverse = np.unique(qt[idx, :6], axis=0, return_inverse=True)
         mid = np.concatenate([ends, np.broadcast_to(qs[6:], (ends.shape[0], 6))], axis=1)
-        seg_a = _segment_clear(case, np.broadcast_to(qs, mid.shape).copy(), mid, threshold, settings)
+        seg_a = _segment_clear(case, np.broadcast_to(qs, mid.shape).copy(), mid, threshold, settings, stages)
         # sigma = 1 of arm 1's segment is the configuration (q1_target, q2_start): check it with the segment.
         seg_a &= target_clearance(case, mid, cap=threshold) >= threshold
         a_ok = seg_a[inverse.reshape(-1)]
@@ -430,7 +440,47 @@ def motion_clear_detail(
     idx = np.flatnonzero(ok)
     if idx.size:
         mid = np.concatenate([qt[idx, :6], np.broadcast_to(qs[6:], (idx.size, 6))], axis=1)
-        ok[idx] = _segment_clear(case, mid, qt[idx], threshold, settings)
+        ok[idx] = _segment_clear(case, mid, qt[idx], threshold, settings, stages)
+    return ok, arm1_fails
+
+
+def motion_clear_single_call(
+    case,  # noqa: ANN001
+    q_start: ArrayLike,
+    q_targets: ArrayLike,
+    threshold: float,
+    n_per_arm: int,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Sampled clearance along the motions to targets whose DI_E is known to pass, in ONE batched call.
+
+    The samples are the interior and end points of arm 1's segment (arm 2 at its start) and the interior
+    points of arm 2's segment, ``n_per_arm`` per arm; the start and the targets are not re-sampled (the
+    planners check them separately). Not a certificate: a cheap screen (e.g. layer 1's global-best gate).
+
+    Args:
+        q_start: shape (12,); q_targets: shape (k, 12) [rad]; threshold [m]; n_per_arm >= 2.
+
+    Returns:
+        ``ok`` (k,): every sample's lower bound >= threshold; ``arm1_fails`` (k,): a sample of arm 1's
+        segment failed (then every IK combination with the same arm-1 solution fails too).
+    """
+    qs = np.asarray(q_start, dtype=float)
+    qt = np.atleast_2d(np.asarray(q_targets, dtype=float))
+    k = qt.shape[0]
+    if k == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
+    sig = np.linspace(0.0, 1.0, max(int(n_per_arm), 2))
+    s1, s2 = sig[1:], sig[1:-1]
+    m1, m2 = s1.size, s2.size
+    q = np.empty((k, m1 + m2, 12))
+    q[:, :m1, :6] = qs[:6] + s1[None, :, None] * (qt[:, None, :6] - qs[:6])
+    q[:, :m1, 6:] = qs[6:]
+    q[:, m1:, :6] = qt[:, None, :6]
+    q[:, m1:, 6:] = qs[6:] + s2[None, :, None] * (qt[:, None, 6:] - qs[6:])
+    lb, _ = _lower_bounds(case, q.reshape(-1, 12), labels=False, cap=_cap(threshold))
+    lb = lb.reshape(k, m1 + m2)
+    arm1_fails = lb[:, :m1].min(axis=1) < threshold
+    ok = ~arm1_fails & (lb[:, m1:].min(axis=1, initial=np.inf) >= threshold)
     return ok, arm1_fails
 
 
@@ -602,6 +652,19 @@ def _segment_fn(
     return fn
 
 
+def _primed(
+    fn: LowerBoundFn, sigma0: NDArray[np.float64], lb0: NDArray[np.float64], labels0: list | None
+) -> LowerBoundFn:
+    """``fn`` that answers a call at exactly ``sigma0`` from the values already computed there."""
+
+    def primed(sigma: NDArray[np.float64]) -> tuple[NDArray[np.float64], list | None]:
+        if sigma.shape == sigma0.shape and np.array_equal(sigma, sigma0):
+            return lb0.copy(), (None if labels0 is None else list(labels0))
+        return fn(sigma)
+
+    return primed
+
+
 def certify_motion(
     case,  # noqa: ANN001
     q_start: ArrayLike,
@@ -628,12 +691,20 @@ def certify_motion(
     # The reported minimum is refined only where it matters: the least initial sample over both segments.
     sig0 = np.linspace(0.0, 1.0, max(int(st.initial_samples), 2))
     q0 = np.concatenate([qa + sig0[:, None] * (qb - qa) for qa, qb in segs])
-    level = float(_lower_bounds(case, q0, labels=False)[0].min())
+    lb0, lab0 = _lower_bounds(case, q0)
+    level = float(lb0.min())
+    m0 = sig0.size
     certs = []
     for k, (qa, qb) in enumerate(segs):
         lip = float(np.sum(np.abs(qb - qa) * r))
+        # The bisection starts from the same samples: hand it the values computed for ``level``.
         cert = certify_path(
-            _segment_fn(lambda q: _lower_bounds(case, q), qa, qb),
+            _primed(
+                _segment_fn(lambda q: _lower_bounds(case, q), qa, qb),
+                sig0,
+                lb0[k * m0 : (k + 1) * m0],
+                lab0[k * m0 : (k + 1) * m0],
+            ),
             lip,
             thr,
             initial_samples=st.initial_samples,

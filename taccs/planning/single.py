@@ -18,13 +18,19 @@ A particle stands for the best of the up to 64 IK branch combinations of its pos
   (:func:`taccs.planning.safety.certify_motion`, self-collision included); if that fails it is rejected and
   the particle's next combination is tried. So the global best is always certified.
 
-Half the swarm (``single_init``) starts at Monte-Carlo feasible points (:func:`feasible_start`), the rest
+Half the swarm (``single_init``) starts at Monte-Carlo feasible points (:func:`feasible_start`: the best of
+``init_samples`` random poses by Eq. 8 at their shortest times, screened in objective order), the rest
 uniformly at random: with no feasible particle to follow, the 8-variable swarm often finds none.
 
-After the PSO the best particle is polished (``PlannerSettings.polish``): Nelder-Mead over the pose with the
-branch combination fixed, the times set to their optimum for that geometry (:func:`best_times`; closed form
-for the "path" and "effort" energies), infeasible points rejected. The polished result is certified again; if
-that fails the PSO's result is kept. Both values are reported.
+The T part of Eq. 8 is closed form: for a fixed target the best (T_A1, T_A2) are :func:`best_times` (with the
+"path" energy the shortest times the limits allow), so the effective search is over the six pose variables.
+The PSO still carries T_A1, T_A2 as variables (Algorithm A1); the polish and the returned plan use the closed
+form. After the PSO (``PlannerSettings.polish``) up to ``polish_starts`` distinct personal bests (the global
+best first) are polished by :func:`lazy_polish` (Nelder-Mead on the pose with the branch combination fixed and
+the closed-form times, the sampled motion clearance screened once per round in a batched call;
+``polish_method="nelder-mead"`` screens at every evaluation, as before). The results are certified in
+increasing objective order and the first certified one that beats the PSO's certified result is returned;
+otherwise the PSO's. So the polish never returns a worse or an uncertified plan. Both values are reported.
 """
 
 from __future__ import annotations
@@ -39,10 +45,13 @@ from scipy.optimize import minimize, minimize_scalar
 
 from taccs.errors import PlanningError
 from taccs.planning.branches import (
+    ARM1_GROUP,
+    N_COMBOS,
     SwarmTracker,
     arm1_known_bad,
     combo_slots,
     first_feasible,
+    row_check,
     solve_branches,
 )
 from taccs.planning.objectives import ObjectiveSettings, f_s
@@ -53,11 +62,22 @@ from taccs.planning.safety import (
     certify_motion,
     motion_clear,
     motion_clear_detail,
+    motion_clear_single_call,
     target_clearance,
 )
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, LIMIT_RTOL, VELOCITY_PEAK_FACTOR
 
-__all__ = ["arm_limits_ok", "best_times", "min_times", "plan_single"]
+__all__ = [
+    "arm_limits_ok",
+    "best_times",
+    "feasible_start",
+    "lazy_polish",
+    "min_times",
+    "plan_single",
+    "polish_starts",
+    "single_cheap",
+    "single_screen",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -262,11 +282,68 @@ def nelder_mead(
     return u0, f0
 
 
+#: Fractions of the step from the current point to the cheap optimum screened together when the cheap
+#: optimum itself fails the clearance screen (largest first).
+BACKTRACK_FRACTIONS = (1.0, 0.7, 0.5, 0.3, 0.15, 0.05)
+
+
+def lazy_polish(
+    cheap: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    screen: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    u0: NDArray[np.float64],
+    f0: float,
+    settings: PlannerSettings,
+) -> tuple[NDArray[np.float64], float, int]:
+    """Nelder-Mead on the cheap objective, the clearance screened lazily (variables scaled to [0, 1]).
+
+    A round runs Nelder-Mead (:func:`nelder_mead`) on the cheap objective alone (IK in the joint ranges, the
+    closed-form times and T_max: inf where they fail) from the current point, then screens the result and
+    points on the way back to the current point (``BACKTRACK_FRACTIONS``) in ONE batched clearance call,
+    moving to the best point that passes. It stops when the cheap optimum itself passes (the clearance is
+    not active), nothing improves, or after ``polish_rounds`` rounds. Nelder-Mead's simplex copes with the
+    kinks of the objective (a max over joints of the shortest times, sums of |stroke|), which stall a
+    compass search (tried); the screen costs one batched call per round instead of one per evaluation.
+
+    Args:
+        cheap: (m, dim) -> objective (m,), inf where a cheap constraint fails.
+        screen: (k, dim) -> (k,) bool: the in-loop clearance check.
+        u0: a screened start (dim,); f0: its objective.
+        settings: ``polish_max_evals`` cheap evaluations per round, ``polish_xatol`` / ``polish_fatol``,
+            ``polish_rounds``.
+
+    Returns:
+        (u, f, rounds): a screened point no worse than the start.
+    """
+    u, f = np.asarray(u0, dtype=float).copy(), float(f0)
+    rounds = 0
+    fr = np.asarray(BACKTRACK_FRACTIONS)
+    while rounds < settings.polish_rounds:
+        rounds += 1
+        u_star, f_star = nelder_mead(lambda x: float(cheap(x[None])[0]), u, settings)
+        if not f_star < f - settings.polish_fatol:
+            break
+        pts = np.clip(u[None] + fr[:, None] * (u_star - u)[None], 0.0, 1.0)
+        fc = np.asarray(cheap(pts), dtype=float)
+        fc[0] = f_star
+        idx = np.flatnonzero(np.isfinite(fc) & (fc < f - settings.polish_fatol))
+        if idx.size == 0:
+            break
+        ok = np.asarray(screen(pts[idx]), dtype=bool)
+        if not np.any(ok):
+            break
+        k = idx[ok][np.argmin(fc[idx[ok]])]
+        u, f = pts[k].copy(), float(fc[k])
+        if k == 0:
+            break  # the cheap optimum is screened: the clearance is not active here
+    return u, f, rounds
+
+
 def slsqp_polish(
     batch: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
     u0: NDArray[np.float64],
     settings: PlannerSettings,
     fd_step: float = 1e-6,
+    max_iter: int | None = None,
 ) -> tuple[NDArray[np.float64], float]:
     """SLSQP in variables scaled to [0, 1], with finite differences evaluated in ONE batched call per point.
 
@@ -274,8 +351,9 @@ def slsqp_polish(
         batch: (m, dim) points -> (objective (m,), constraints (m, k)); feasible means constraints >= 0; an
             invalid point (no IK) has objective inf.
         u0: the start (a feasible point), shape (dim,).
-        settings: ``polish_max_evals`` caps the SLSQP iterations.
+        settings: ``polish_max_evals`` caps the SLSQP iterations (unless ``max_iter`` is given).
         fd_step: forward-difference step in scaled variables.
+        max_iter: SLSQP iterations cap.
 
     Returns:
         (u, f): the best feasible point seen (checked by ``batch`` itself, so it meets the constraints), or
@@ -317,11 +395,103 @@ def slsqp_polish(
             method="SLSQP",
             bounds=[(0.0, 1.0)] * dim,
             constraints=[{"type": "ineq", "fun": lambda u: point(u)[2], "jac": lambda u: point(u)[3]}],
-            options={"maxiter": int(settings.polish_max_evals), "ftol": settings.polish_fatol},
+            options={
+                "maxiter": int(settings.polish_max_evals if max_iter is None else max_iter),
+                "ftol": settings.polish_fatol,
+            },
         )
     except (ValueError, FloatingPointError) as exc:  # pragma: no cover - keep the best feasible point seen
         logger.debug("slsqp_polish: %s", exc)
     return best[0], best[1]
+
+
+def single_cheap(
+    case,  # noqa: ANN001
+    q_start: NDArray[np.float64],
+    obj: ObjectiveSettings,
+    pose: NDArray[np.float64],
+    combo: int,
+) -> NDArray[np.float64]:
+    """Eq. 8 at the optimal times (:func:`best_times`) of poses (m, 6) with the branch combination fixed.
+
+    inf where the IK of ``combo`` has no solution in the joint ranges or T_min,A1 + T_min,A2 > T_max (the
+    cheap constraints of Eq. 10); the clearance is not checked. Shape (m,).
+    """
+    qs = q_start
+    bs = solve_branches(case, pose)
+    ok = bs.valid[:, combo]
+    q = np.where(ok[:, None], bs.q[:, combo], qs)
+    if obj.energy == "path" or obj.w2 * obj.w_prime == 0.0:
+        t1 = min_times(q[:, :6] - qs[:6], case.v_max[:6], case.a_max[:6])
+        t2 = min_times(q[:, 6:] - qs[6:], case.v_max[6:], case.a_max[6:])
+        ok &= t1 + t2 <= case.T_max * (1.0 + LIMIT_RTOL)
+    else:
+        tt = [
+            best_times(case, qs, qi, obj) if oki else (0.0, 0.0, False) for qi, oki in zip(q, ok, strict=True)
+        ]
+        t1 = np.array([t[0] for t in tt])
+        t2 = np.array([t[1] for t in tt])
+        ok &= np.array([t[2] for t in tt], dtype=bool)
+    f = f_s(qs[:6], q[:, :6], qs[6:], q[:, 6:], t1, t2, obj)
+    return np.where(ok, f, np.inf)
+
+
+def single_screen(
+    case,  # noqa: ANN001
+    q_start: NDArray[np.float64],
+    pose: NDArray[np.float64],
+    combo: int,
+    threshold: float,
+    settings: PlannerSettings,
+) -> NDArray[np.bool_]:
+    """The in-loop clearance screen (:func:`motion_clear`) of poses (k, 6) with ``combo``; shape (k,)."""
+    bs = solve_branches(case, pose)
+    ok = bs.valid[:, combo].copy()
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        ok[idx] = motion_clear(case, q_start, bs.q[idx, combo], threshold, settings.safety)
+    return ok
+
+
+def polish_starts(
+    case,  # noqa: ANN001
+    q_start: NDArray[np.float64],
+    obj: ObjectiveSettings,
+    best: tuple[NDArray[np.float64], NDArray[np.float64], int],
+    pb_pose: NDArray[np.float64],
+    pb_q: NDArray[np.float64],
+    pb_combo: NDArray[np.intp],
+    pb_value: NDArray[np.float64],
+    settings: PlannerSettings,
+) -> list[tuple[float, NDArray[np.float64], NDArray[np.float64], int]]:
+    """Starting points of the single-layer polish: the global best, then distinct personal bests.
+
+    Ranked by Eq. 8 at their optimal times (:func:`single_cheap`); a personal best counts as distinct when
+    its branch combination differs from, or its scaled pose lies farther than ``exclusion_radius`` from,
+    every start taken so far. At most ``polish_starts`` rows (f, pose (6,), q (12,), combo), the global best
+    first.
+    """
+    lo, hi = case.bounds[:, 0], case.bounds[:, 1]
+    span = np.where(hi > lo, hi - lo, 1.0)
+    pose0, q0, c0 = best
+    out = [(float(single_cheap(case, q_start, obj, pose0[None], c0)[0]), pose0, q0, c0)]
+    have = np.isfinite(pb_value) & (pb_combo >= 0)
+    cand = []
+    for i in np.flatnonzero(have):
+        f = float(single_cheap(case, q_start, obj, pb_pose[i][None], int(pb_combo[i]))[0])
+        if np.isfinite(f):
+            cand.append((f, pb_pose[i].copy(), pb_q[i].copy(), int(pb_combo[i])))
+    for f, pose, q, c in sorted(cand, key=lambda r: r[0]):
+        if len(out) >= settings.polish_starts:
+            break
+        u = (pose - lo) / span
+        far = [
+            c != c1 or np.linalg.norm(u - (p1 - lo) / span) > settings.exclusion_radius
+            for _, p1, _, c1 in out
+        ]
+        if all(far):
+            out.append((f, pose, q, c))
+    return out
 
 
 def feasible_start(
@@ -330,57 +500,88 @@ def feasible_start(
     rng: np.random.Generator,
     threshold: float,
     settings: PlannerSettings,
-    start_bound: float,
-    batch: int = 128,
-    max_batches: int = 16,
+    start_bound: float | None = None,
     layer1: bool = False,
+    check: str = "motion",
 ) -> NDArray[np.float64] | None:
-    """Monte-Carlo feasible points for the single-layer swarm (the sampling of Section 4's feasible space).
+    """Monte-Carlo feasible starting points, best objective first (sampling Section 4's feasible space).
 
-    Poses are drawn uniformly in ``case.bounds``; a pose is kept when one of its IK branch combinations meets
-    every constraint of Eq. 10 with the shortest times the limits allow (T_Ai = T_min,Ai) at the in-loop
-    sampling (:func:`taccs.planning.safety.motion_clear`). Without such points the swarm has no feasible
-    particle to follow and, in 8 variables, often finds none (seen on case 1).
+    ``settings.init_samples`` (``single_init_samples`` for the single planner) poses are drawn uniformly in
+    ``case.bounds`` and all their IK branch
+    combinations evaluated with the cheap quantities only (IK in the joint ranges, the shortest times the
+    limits allow, T_max) in one batched call; the (pose, combination) pairs are then checked in increasing
+    objective order, ``2 n`` at a time (one batched clearance call per chunk, at most one pair per pose),
+    until ``n`` pass or ``init_max_checks`` pairs were checked. Without such points a swarm has no feasible
+    particle to follow and, in 8 variables, often finds none (seen on case 1); ranking by the objective
+    first makes them good ones as well.
 
-    With ``layer1`` the objective is f_B-1 (Eq. 11) and the rows are poses only (the bi-layer re-runs).
+    Args:
+        n: points wanted.
+        threshold: clearance asked for [m].
+        start_bound: unused (kept for callers that pass the start's lower bound).
+        layer1: objective f_B-1 (Eq. 11) and rows are poses only; else Eq. 8 at T_Ai = T_min,Ai and rows are
+            (pose, T_A1, T_A2).
+        check: ``"motion"``: the in-loop sampled motion clearance (:func:`motion_clear_detail`);
+            ``"gate"``: DI_E and layer 1's gate (:func:`motion_clear_single_call` at
+            ``layer1_gate_samples``, then ``layer1_gate_fine`` points per arm); ``"target"``: DI_E only.
 
     Returns:
-        Up to ``n`` rows (it stops once ``n // 3`` are found) (pose, T_A1, T_A2), shape (k, 8) (poses (k, 6)
-        with ``layer1``), the best first; None if none was found.
+        Up to ``n`` rows, shape (k, 8) (poses (k, 6) with ``layer1``), the best first; None if none passed.
     """
     obj = objective_settings(case)
     qs = np.asarray(case.q_start, dtype=float)
-    v1, a1, v2, a2 = case.v_max[:6], case.a_max[:6], case.v_max[6:], case.a_max[6:]
     lo, hi = case.bounds[:, 0], case.bounds[:, 1]
+    n_samples = settings.init_samples if layer1 else settings.single_init_samples
+    pose = lo + rng.random((int(n_samples), 6)) * (hi - lo)
+    bs = solve_branches(case, pose)
+    qz = np.where(bs.valid[..., None], bs.q, qs)
+    t1 = min_times(qz[..., :6] - qs[:6], case.v_max[:6], case.a_max[:6])
+    t2 = min_times(qz[..., 6:] - qs[6:], case.v_max[6:], case.a_max[6:])
+    if layer1:
+        values = np.sqrt(np.sum(qz**2, axis=-1))
+    else:
+        values = f_s(qs[:6], qz[..., :6], qs[6:], qz[..., 6:], t1, t2, obj)
+    key = np.where(bs.valid & (t1 + t2 <= case.T_max), values, np.inf).ravel()
+    order = np.argsort(key, kind="stable")
+    order = order[np.isfinite(key[order])]
+    used = np.zeros(pose.shape[0], dtype=bool)
+    alive = np.ones(order.size, dtype=bool)
     found: list[tuple[float, NDArray[np.float64]]] = []
-    for _ in range(max_batches):
-        pose = lo + rng.random((batch, 6)) * (hi - lo)
-        bs = solve_branches(case, pose)
-        qz = np.where(bs.valid[..., None], bs.q, qs)
-        t1 = min_times(qz[..., :6] - qs[:6], v1, a1)
-        t2 = min_times(qz[..., 6:] - qs[6:], v2, a2)
-        if layer1:
-            values = np.where(bs.valid, np.sqrt(np.sum(qz**2, axis=-1)), np.inf)
-        else:
-            values = f_s(qs[:6], qz[..., :6], qs[6:], qz[..., 6:], t1, t2, obj)
-        cheap = bs.valid & (t1 + t2 <= case.T_max)
-
-        def expensive(r: NDArray[np.intp], c: NDArray[np.intp], bs=bs) -> tuple[NDArray, NDArray]:
-            ok, arm1_fails = motion_clear_detail(case, qs, bs.q[r, c], threshold, settings.safety)
-            return ok, arm1_known_bad(bs.valid.shape, r, c, arm1_fails)
-
-        choice, best = first_feasible(values, cheap, expensive)
-        for i in np.flatnonzero(choice >= 0):
-            c = choice[i]
-            row = pose[i] if layer1 else np.concatenate([pose[i], [t1[i, c], t2[i, c]]])
-            found.append((float(best[i]), row))
-        # A few feasible particles are enough for the others to follow (the social term); stop early.
-        if len(found) >= max(1, n // 3):
+    n_checked = 0
+    chunk = max(2 * int(n), 4)
+    while len(found) < n and n_checked < settings.init_max_checks:
+        # The next pairs in objective order, at most one per pose not yet taken (its best unchecked pair).
+        live = np.flatnonzero(alive)
+        pose_of = order[live] // N_COMBOS
+        _, first = np.unique(pose_of, return_index=True)
+        first = np.sort(first[~used[pose_of[first]]])[:chunk]
+        if first.size == 0:
             break
+        alive[live[first]] = False
+        take = order[live[first]]
+        rows, cols = np.divmod(take, N_COMBOS)
+        q = bs.q[rows, cols]
+        if check == "motion":
+            ok = motion_clear_detail(case, qs, q, threshold, settings.safety)[0]
+        else:
+            ok = target_clearance(case, q, cap=threshold) >= threshold
+            if check == "gate":
+                for n_gate in (settings.layer1_gate_samples, settings.layer1_gate_fine):
+                    idx = np.flatnonzero(ok)
+                    if idx.size and n_gate > 0:
+                        ok[idx] = motion_clear_single_call(case, qs, q[idx], threshold, n_gate)[0]
+        n_checked += rows.size
+        for k in np.flatnonzero(ok):
+            r, c = int(rows[k]), int(cols[k])
+            if used[r] or len(found) >= n:
+                continue
+            used[r] = True
+            row = pose[r] if layer1 else np.concatenate([pose[r], [t1[r, c], t2[r, c]]])
+            found.append((float(values[r, c]), row))
     if not found:
         return None
     found.sort(key=lambda item: item[0])
-    return np.array([x for _, x in found[:n]])
+    return np.array([x for _, x in found])
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -424,6 +625,10 @@ def plan_single(
     tracker = SwarmTracker(pso_st.n_particles, "single", progress)
     stats = {"ik": 0, "limits": 0, "clearance": 0, "certification": 0}
     rows_all = np.arange(pso_st.n_particles)
+    # Mirror of the personal bests' poses (the PSO keeps them private): the polish's other starting points.
+    pb_x = np.zeros((pso_st.n_particles, 6))
+    pb_q = np.zeros((pso_st.n_particles, 12))
+    pb_c = np.full(pso_st.n_particles, -1)
 
     def objective(x: NDArray[np.float64]) -> tuple[NDArray, NDArray, dict]:
         n = x.shape[0]
@@ -445,7 +650,7 @@ def plan_single(
             return ok, arm1_known_bad(valid.shape, r, c, arm1_fails)
 
         limit = tracker.personal_best[:n] if st.prune else None
-        choice, best = first_feasible(values, cheap, expensive, limit=limit)
+        choice, best = first_feasible(values, cheap, expensive, limit=limit, group=ARM1_GROUP)
         # Certify every candidate that would become the new global best, least value first.
         excluded = np.zeros_like(cheap)
         n_cert = 0
@@ -467,23 +672,24 @@ def plan_single(
             ci, bi = first_feasible(
                 values[i : i + 1],
                 cheap[i : i + 1],
-                lambda r, c, i=i: expensive(np.full_like(r, i), c),
+                row_check(expensive, i),
                 limit=None if limit is None else limit[i : i + 1],
                 excluded=excluded[i : i + 1],
+                group=ARM1_GROUP,
             )
             choice[i], best[i] = ci[0], bi[0]
         feasible = choice >= 0
         rows = rows_all[:n]
         q_chosen = bs.q[rows, np.maximum(choice, 0)]
+        better = feasible & (best < tracker.personal_best[:n])
+        pb_x[:n][better], pb_q[:n][better], pb_c[:n][better] = pose[better], q_chosen[better], choice[better]
         tracker.update(best, feasible)
         return best, feasible, {"combo": choice, "q": q_chosen}
 
     rng = np.random.default_rng(seed)
     initial = None
     if st.single_init > 0:
-        initial = feasible_start(
-            case, int(np.ceil(st.single_init * pso_st.n_particles)), rng, thr, st, start_lb
-        )
+        initial = feasible_start(case, int(np.ceil(st.single_init * pso_st.n_particles)), rng, thr, st)
         if initial is not None:
             initial[:, 6:] = np.clip(initial[:, 6:], t_lo, case.T_max)
     try:
@@ -497,45 +703,60 @@ def plan_single(
     pose_pso = res.x[:6]
     f_pso = float(res.f)
 
-    # Polish: the same geometry with optimal times first (certified already), then Nelder-Mead on the pose.
+    # Polish: the same geometry with optimal times first (certified already), then a local search on the pose
+    # from the global best and other distinct personal bests; the best certified result is kept.
     T1b, T2b, ok_t = best_times(case, qs, q_pso, obj)
     if not ok_t:  # pragma: no cover - the PSO's point meets T_max
         T1b, T2b = float(res.x[6]), float(res.x[7])
     f_best = float(f_s(qs[:6], q_pso[:6], qs[6:], q_pso[6:], T1b, T2b, obj))
     if f_best > f_pso:
         T1b, T2b, f_best = float(res.x[6]), float(res.x[7]), f_pso
-    pose_best, q_best, cert = pose_pso, q_pso, certify(q_pso)
+    pose_best, q_best, combo_best, cert = pose_pso, q_pso, combo, certify(q_pso)
+    n_polished = 0
     if st.polish:
         lo, hi = case.bounds[:, 0], case.bounds[:, 1]
         span = np.where(hi > lo, hi - lo, 1.0)
+        starts = polish_starts(
+            case, qs, obj, (pose_pso, q_pso, combo), pb_x, pb_q, pb_c, tracker.personal_best, st
+        )
+        results = []
+        for f0, pose0, _, c0 in starts:
+            u0 = np.clip((pose0 - lo) / span, 0.0, 1.0)
+            if st.polish_method == "lazy":
+                u, f_pol, _ = lazy_polish(
+                    lambda u, c0=c0: single_cheap(case, qs, obj, lo + u * span, c0),
+                    lambda u, c0=c0: single_screen(case, qs, lo + u * span, c0, thr, st),
+                    u0,
+                    f0,
+                    st,
+                )
+            else:
 
-        def polish_f(u: NDArray[np.float64]) -> float:
-            p = lo + u * span
-            b = solve_branches(case, p[None])
-            if not b.valid[0, combo]:
-                return np.inf
-            q = b.q[0, combo]
-            t1, t2, ok = best_times(case, qs, q, obj)
-            if not ok:
-                return np.inf
-            if not motion_clear(case, qs, q[None], thr, st.safety, start_lb)[0]:
-                return np.inf
-            return float(f_s(qs[:6], q[:6], qs[6:], q[6:], t1, t2, obj))
+                def polish_f(u: NDArray[np.float64], c0: int = c0) -> float:
+                    p = lo + u[None] * span
+                    f = single_cheap(case, qs, obj, p, c0)[0]
+                    if not np.isfinite(f) or not single_screen(case, qs, p, c0, thr, st)[0]:
+                        return np.inf
+                    return float(f)
 
-        u0 = np.clip((pose_pso - lo) / span, 0.0, 1.0)
-        u, f_pol = nelder_mead(polish_f, u0, st)
-        if f_pol < f_best - 1e-12:
-            p = lo + u * span
-            q = solve_branches(case, p[None]).q[0, combo]
+                u, f_pol = nelder_mead(polish_f, u0, st)
+            n_polished += 1
+            results.append((f_pol, lo + u * span, c0))
+        # Certify in increasing objective; the first certified one that beats the PSO's result wins.
+        for f_pol, p, c0 in sorted(results, key=lambda r: r[0]):
+            if not f_pol < f_best - 1e-12:
+                break
+            q = solve_branches(case, p[None]).q[0, c0]
             c = certify(q)
             if c.ok:
                 t1, t2, _ = best_times(case, qs, q, obj)
-                pose_best, q_best, cert, T1b, T2b, f_best = p, q, c, t1, t2, f_pol
-            else:
-                logger.info("single: polished result not certified (%s); keeping the PSO's", c.reason)
+                pose_best, q_best, combo_best, cert, T1b, T2b = p, q, c0, c, t1, t2
+                f_best = float(f_s(qs[:6], q[:6], qs[6:], q[6:], t1, t2, obj))
+                break
+            logger.info("single: polished result not certified (%s); trying the next", c.reason)
     if not cert.ok:  # pragma: no cover - the global best is certified in the loop
         raise PlanningError(f"case {case.name}: {cert.reason}", constraint=cert.constraint)
-    i1, i2 = combo_slots(combo)
+    i1, i2 = combo_slots(combo_best)
     return make_plan(
         case,
         method="single",
@@ -546,7 +767,7 @@ def plan_single(
         T_A1=T1b,
         T_A2=T2b,
         objective=f_best,
-        objectives={"single": {"pso": f_pso, "polished": f_best}},
+        objectives={"single": {"pso": f_pso, "polished": f_best, "polish_starts": n_polished}},
         certificate=cert,
         history={"single": res.history.tolist()},
         iterations={"single": int(res.n_iterations)},
