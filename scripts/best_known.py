@@ -2,7 +2,8 @@
 
 For each case, ``--restarts`` seeded runs of each method with large swarms (``--particles``, default N_p = 200
 for the single PSO and for layer 1 of the bi-layer PSO; layer 2 has one variable per arm and keeps its
-setting), a longer patience, and the planners' local polish (Nelder-Mead after the PSO, on by default).
+setting), a longer patience, and the planners' local polish (after the PSO, on by default; ``--polish-starts``
+distinct starts for the single planner, ``--init-samples`` Monte-Carlo poses for the initial swarm).
 The least F over all runs is the case's best-known value. ``scripts/reproduce_tables.py --best-known FILE``
 reports each method's gap to it.
 
@@ -13,6 +14,8 @@ Example (the defaults are slow: 2 cases x 2 methods x 20 restarts with 200 parti
 
     python scripts/best_known.py --out out/best_known.json
     python scripts/best_known.py --particles 60 --restarts 4 --out out/best_known.json   # a quicker look
+    python scripts/best_known.py --methods single --particles 0 --restarts 20 --polish-starts 6 \\
+        --init-samples 4096 --out out/best_known.json   # many paper-sized runs, wider polish
 """
 
 from __future__ import annotations
@@ -33,15 +36,17 @@ _NAMES = ("dx", "dy", "dz", "alpha", "beta", "gamma")
 _TO_PAPER = (1e3, 1e3, 1e3, 180.0 / math.pi, 180.0 / math.pi, 180.0 / math.pi)
 
 
-def _plan(case: Any, method: str, seed: int) -> Any:
+def _plan(case: Any, method: str, seed: int, settings: Any = None) -> Any:
     from taccs.planning.api import plan
 
-    return plan(case, method=method, seed=seed)
+    return plan(case, method=method, seed=seed, settings=settings)
 
 
 def _big_case(case: Any, method: str, particles: int, patience: int, max_iter: int) -> Any:
-    """The case with a large swarm for the layer that searches the frame-2 pose."""
+    """The case with a large swarm for the pose-searching layer (``particles`` 0: the case file's N_p)."""
     layer = "single" if method == "single" else "layer1"
+    if particles <= 0:
+        return case.with_pso(layer, patience=patience, max_iter=max_iter)
     return case.with_pso(layer, n_particles=particles, patience=patience, max_iter=max_iter)
 
 
@@ -51,7 +56,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--cases", nargs="+", default=_DEFAULT_CASES)
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
-    parser.add_argument("--particles", type=int, default=200, help="N_p of the pose-searching PSO")
+    parser.add_argument(
+        "--particles", type=int, default=200, help="N_p of the pose-searching PSO (0: the case file's)"
+    )
+    parser.add_argument("--polish-starts", type=int, default=6, help="PlannerSettings.polish_starts")
+    parser.add_argument(
+        "--init-samples", type=int, default=4096, help="PlannerSettings.init_samples and single_init_samples"
+    )
     parser.add_argument("--restarts", type=int, default=20, help="seeded runs per case and method")
     parser.add_argument("--patience", type=int, default=30, help="stop after this many flat iterations")
     parser.add_argument("--max-iter", type=int, default=1000)
@@ -69,9 +80,18 @@ def main(argv: list[str] | None = None) -> int:
             "max_iter": args.max_iter,
             "seed": args.seed,
             "polish": True,
+            "polish_starts": args.polish_starts,
+            "init_samples": args.init_samples,
         },
         "cases": {},
     }
+    from taccs.planning.plan import PlannerSettings
+
+    settings = PlannerSettings(
+        polish_starts=args.polish_starts,
+        init_samples=args.init_samples,
+        single_init_samples=args.init_samples,
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for path in args.cases:
         case = load_case(path)
@@ -84,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             for i in range(args.restarts):
                 seed = args.seed + i
                 try:
-                    p = _plan(big, method, seed)
+                    p = _plan(big, method, seed, settings)
                 except Exception as exc:  # noqa: BLE001 - a failed restart is reported, the search goes on
                     print(
                         f"{case.name} {method:8s} seed {seed}: FAILED ({type(exc).__name__}: {exc})",
