@@ -13,12 +13,23 @@ For each case and method (bi-layer, Algorithm A2; single, Algorithm A1), ``--run
   time with DI_thred and the closest pairs (Fig. 13), joint angles / velocities / accelerations with their
   limits (Fig. 14).
 
+The runs are a campaign (:func:`taccs.campaign.run_campaign`; ``configs/campaigns/table3.yaml`` is the same
+spec for ``taccs campaign``) in ``--results`` (default ``<out>/runs``): a rerun reuses the runs already there,
+so an interrupted call resumes, and a finished one only rebuilds the tables and figures. ``--workers N`` runs
+N processes; the default 1 keeps the wall times comparable, as Table 3 needs: with several workers on this
+2-core machine (or beside other jobs) the runs share the cores and their wall times are inflated. Before the
+timed runs, while any are to do, ``--warmup`` untimed runs per case and method (seeds 10000+) build the
+clearance model and caches in the worker (with one worker they run first in the same process; with several,
+other workers' first runs still pay that setup). The Fig. 11 proportion study runs in this process.
+
 Everything goes to ``--out``: ``runs.csv``, ``table3.{csv,md}``, ``table4.{csv,md}``, ``gaps.csv``,
-``fig11_*.png``, ``fig12_*.png``, ``fig13_*.png``, ``fig14_*.png`` and the best plans as JSON.
+``fig11_*.png``, ``fig12_*.png``, ``fig13_*.png``, ``fig14_*.png`` and the best plans as JSON; failed runs
+are listed in ``failures.txt`` (and, with their tracebacks, in the campaign's ``failures.csv``).
 
 Example (a quick look; the paper's protocol is ``--runs 30``)::
 
     python scripts/reproduce_tables.py --runs 5 --out out/tables --best-known out/best_known.json
+    python scripts/reproduce_tables.py --runs 30 --workers 2 --out out/tables  # faster, inflated times
 """
 
 from __future__ import annotations
@@ -27,7 +38,6 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +53,6 @@ from taccs.planning.report import (
     plot_clearance,
     plot_iteration_curves,
     plot_joint_curves,
-    record_from_plan,
     table3_rows,
     table4_rows,
     write_csv,
@@ -69,55 +78,100 @@ def _progress(text: str) -> None:
     print(text, flush=True)
 
 
-def _warm_up(cases: list[Any], runs: int) -> None:
-    """Untimed bi-layer runs per case, so one-time setup (clearance model, caches) is not in Table 3."""
-    for case in cases:
-        for w in range(runs):
-            try:
-                _plan(case, "bilayer", _WARMUP_SEED + w)
-            except Exception as exc:  # noqa: BLE001 - a warm-up only has to touch the caches
-                _progress(f"{case.name} warm-up run {w}: failed ({exc}); continuing")
+def _spec(case_paths: list[str], methods: list[str], seeds: list[int]) -> dict[str, Any]:
+    """The campaign spec of the runs (``configs/campaigns/table3.yaml`` for the paper's 30 seeds)."""
+    return {
+        "format": "taccs.campaign/1",
+        "name": "reproduce_tables",
+        "description": "scripts/reproduce_tables.py: Tables 3 and 4, Figs. 12-14",
+        "units": {"length": "mm", "angle": "deg", "time": "s"},
+        "cases": [str(Path(c).resolve()) for c in case_paths],
+        "methods": list(methods),
+        "seeds": list(seeds),
+    }
+
+
+def _warmup_seeds(spec: dict[str, Any], results: Path, timed: list[int], n: int) -> list[int]:
+    """Seeds of ``n`` untimed runs per case and method that run before the timed ones (empty: none needed).
+
+    The workers are fresh processes: a case's first run in a process builds the clearance model and fills
+    the caches, which Table 3 must not time. Warm-up runs are listed first, so with one worker they run first
+    in the same process. They are only needed while timed runs are still to do, and must not be reused from
+    an earlier call (a reused run warms nothing): the first ``n`` warm-up seeds with no result yet.
+    """
+    from taccs.campaign import ResultStore, load_spec, plan_tasks
+
+    store = ResultStore(results)
+    if n < 1 or all(store.status(t.key) for t in plan_tasks(load_spec({**spec, "seeds": timed}))):
+        return []
+    k = _WARMUP_SEED
+    while True:
+        seeds = list(range(k, k + n))
+        if not any(store.status(t.key) for t in plan_tasks(load_spec({**spec, "seeds": seeds}))):
+            return seeds
+        k += n
 
 
 def _run_all(
-    cases: list[Any], methods: list[str], runs: int, seed: int, out: Path
+    case_paths: list[str],
+    methods: list[str],
+    runs: int,
+    seed: int,
+    out: Path,
+    results: Path,
+    workers: int,
+    warmup: int,
+    best_known: Path | None,
 ) -> tuple[list, dict, dict]:
-    """Run every (case, method, seed): the records, and per (case, method) the least-F plan and failures."""
+    """Run every (case, method, seed) as a campaign (resumable; ``workers`` processes) in ``results``.
+
+    Returns the records of the ok timed runs, per (case, method) the least-F plan, and the failure counts.
+    """
+    from taccs.campaign import run_campaign
+
+    timed = list(range(seed, seed + runs))
+    spec = _spec(case_paths, methods, timed)
+    warm = _warmup_seeds(spec, results, timed, warmup)
+    spec["seeds"] = warm + timed
+    bk = best_known if best_known is not None and best_known.is_file() else None
+    res = run_campaign(spec, out=results, workers=workers, best_known=bk)
+    _progress(f"campaign: {len(res.records)} runs ({res.executed} run now, {res.reused} reused) in {results}")
+    warm_set = set(warm)
     records: list[RunRecord] = []
-    best: dict[tuple[str, str], Any] = {}
-    failures: list[str] = []
+    best_rec: dict[tuple[str, str], Any] = {}
     n_failed: dict[tuple[str, str], int] = {}
-    total = len(cases) * len(methods) * runs
-    done = 0
-    t_start = time.perf_counter()
-    for case in cases:
-        for method in methods:
-            for i in range(runs):
-                s = seed + i
-                done += 1
-                try:
-                    p = _plan(case, method, s)
-                except Exception as exc:  # noqa: BLE001 - a failed run is reported and counted, not fatal
-                    failures.append(f"{case.name} {method} seed {s}: {type(exc).__name__}: {exc}")
-                    n_failed[(case.name, method)] = n_failed.get((case.name, method), 0) + 1
-                    _progress(f"[{done}/{total}] {case.name} {method:8s} seed {s}: FAILED ({exc})")
-                    continue
-                r = record_from_plan(p, case.name, method, s)
-                records.append(r)
-                key = (case.name, method)
-                if key not in best or p.F < best[key].F:
-                    best[key] = p
-                elapsed = time.perf_counter() - t_start
-                _progress(
-                    f"[{done}/{total}] {case.name} {method:8s} seed {s}: F {r.F:.3f}  T {r.T:.2f} s  "
-                    f"Path {r.path:.2f}  clearance {1e3 * r.min_clearance:.1f} mm  "
-                    f"{r.wall_time:.2f} s, {r.iterations} it  (elapsed {elapsed:.0f} s)"
-                )
+    failures: list[str] = []
+    for r in res.failures:
+        msg = f"{r.case} {r.method} seed {r.seed}: {r.error.get('type')}: {r.error.get('message')}"
+        if r.seed in warm_set:
+            _progress(f"warm-up {msg}: failed; continuing")
+            continue
+        failures.append(msg)
+        n_failed[(r.case, r.method)] = n_failed.get((r.case, r.method), 0) + 1
+    for r in res.records:
+        if r.seed in warm_set:
+            continue
+        tag = "reused" if r.reused else "run now"
+        if not r.ok:
+            _progress(f"{r.case} {r.method:8s} seed {r.seed}: FAILED ({r.error.get('message')}) [{tag}]")
+            continue
+        rec = r.to_run_record()
+        records.append(rec)
+        key = (r.case, r.method)
+        if key not in best_rec or r.F < best_rec[key].F:
+            best_rec[key] = r
+        _progress(
+            f"{r.case} {r.method:8s} seed {r.seed}: F {rec.F:.3f}  T {rec.T:.2f} s  Path {rec.path:.2f}  "
+            f"clearance {1e3 * rec.min_clearance:.1f} mm  {rec.wall_time:.2f} s, {rec.iterations} it [{tag}]"
+        )
+    best = {key: r.load_plan() for key, r in best_rec.items()}
     for (case_name, method), p in best.items():
         p.to_json(out / f"best_{case_name}_{method}.json")
     if failures:
         (out / "failures.txt").write_text("\n".join(failures) + "\n")
         print(f"{len(failures)} run(s) failed; see {out / 'failures.txt'}", file=sys.stderr)
+    elif (out / "failures.txt").is_file():  # from an earlier call whose failed runs were retried elsewhere
+        (out / "failures.txt").unlink()
     return records, best, n_failed
 
 
@@ -319,19 +373,43 @@ def main(argv: list[str] | None = None) -> int:
         "--warmup",
         type=int,
         default=1,
-        help="untimed bi-layer runs per case before the timed runs (default 1)",
+        help="untimed runs per case and method before the timed runs, when any are to do (default 1)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes of the campaign (default 1: comparable wall times, as Table 3; several "
+        "workers on this 2-core machine inflate the wall times)",
+    )
+    parser.add_argument(
+        "--results", type=Path, default=None, help="campaign results folder (default <out>/runs; resumable)"
     )
     parser.add_argument("--no-figures", action="store_true", help="tables only")
     parser.add_argument("--out", type=Path, default=Path("out/tables"))
     args = parser.parse_args(argv)
     if args.runs < 1:
         parser.error("--runs must be >= 1")
+    if args.workers < 1:
+        parser.error("--workers must be >= 1")
+    if args.seed + args.runs > _WARMUP_SEED:
+        parser.error(f"--seed + --runs must not exceed {_WARMUP_SEED} (the warm-up runs' seeds)")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
+    results = args.results if args.results is not None else out / "runs"
+    records, best, n_failed = _run_all(
+        args.cases,
+        args.methods,
+        args.runs,
+        args.seed,
+        out,
+        results,
+        args.workers,
+        args.warmup,
+        args.best_known,
+    )
     cases = [load_case(path) for path in args.cases]
-    _warm_up(cases, args.warmup)
-    records, best, n_failed = _run_all(cases, args.methods, args.runs, args.seed, out)
     if not records:
         print("every run failed; no tables", file=sys.stderr)
         return 1
