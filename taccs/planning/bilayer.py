@@ -76,7 +76,7 @@ from taccs.planning.branches import (
     arm1_known_bad,
     combo_slots,
     first_feasible,
-    row_check,
+    screen_global_best,
     solve_branches,
 )
 from taccs.planning.objectives import ObjectiveSettings, f_b1, f_b2
@@ -234,34 +234,15 @@ def layer1(
             # the global best must also pass the coarse sampled clearance along its motion; if not, the
             # particle's next branch combination is tried (as the single-layer planner does with its
             # certification), so the swarm does not converge onto a target the judgement rejects.
-            excluded = np.zeros_like(cheap)
-            n_gate = 0
-            while True:
-                cand = np.flatnonzero((choice >= 0) & (best < tracker.global_best))
-                if cand.size == 0:
-                    break
-                i = int(cand[np.argmin(best[cand])])
-                if n_gate >= settings.max_certifications:
-                    choice[cand], best[cand] = -1, np.inf
-                    break
-                n_gate += 1
-                ok, arm1 = gate_ok(bs.q[i, choice[i]])
-                if ok:
-                    break
-                c = int(choice[i])
-                excluded[i, c] = True
-                if arm1:
-                    i1 = c // 8
-                    excluded[i, 8 * i1 : 8 * i1 + 8] = True
-                ci, bi = first_feasible(
-                    values[i : i + 1],
-                    cheap[i : i + 1],
-                    row_check(expensive, i),
-                    limit=None if limit is None else limit[i : i + 1],
-                    excluded=excluded[i : i + 1],
-                    group=ARM1_GROUP,
-                )
-                choice[i], best[i] = ci[0], bi[0]
+            def gate_check(i: int, c: int) -> tuple[bool, NDArray[np.intp]]:
+                ok, arm1 = gate_ok(bs.q[i, c])
+                # A failure of arm 1's motion rules out every combination sharing its arm-1 solution.
+                return ok, np.arange(8 * (c // 8), 8 * (c // 8) + 8) if arm1 else np.array([c])
+
+            budget = settings.max_certifications
+            screen_global_best(
+                choice, best, tracker.global_best, budget, gate_check, values, cheap, expensive, limit
+            )
         feasible = choice >= 0
         q_chosen = bs.q[np.arange(n), np.maximum(choice, 0)]
         better = feasible & (best < tracker.personal_best[:n])

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from taccs.kinematics.pose import frame2_pose
 
 __all__ = [
+    "screen_global_best",
     "ARM1_GROUP",
     "N_ARM_BRANCHES",
     "N_COMBOS",
@@ -286,3 +287,52 @@ class SwarmTracker:
         self.iteration += 1
         if self._progress is not None:
             self._progress(self.layer, self._offset + self.iteration, self.global_best)
+
+
+def screen_global_best(
+    choice: NDArray[np.intp],
+    best: NDArray[np.float64],
+    global_best: float,
+    budget: int,
+    check: Callable[[int, int], tuple[bool, NDArray[np.intp]]],
+    values: NDArray[np.float64],
+    cheap: NDArray[np.bool_],
+    expensive: ExpensiveCheck,
+    limit: NDArray[np.float64] | None,
+) -> int:
+    """Check, least value first, the particles whose chosen combination would become the new global best.
+
+    Shared by both planners (single: the motion certification; bi-layer: the gate along the motion): for the
+    best candidate ``i``, ``check(i, choice[i])`` returns whether it passes and which combination columns it
+    rules out; a failed particle falls back to its next feasible combination (:func:`first_feasible` with the
+    ruled-out columns excluded). After ``budget`` checks the remaining would-be global bests count as
+    infeasible this iteration (they keep flying; nothing unchecked becomes the global best). ``choice`` and
+    ``best`` (each (N_p,)) are updated in place.
+
+    Returns:
+        The number of checks that passed (0 or 1).
+    """
+    excluded = np.zeros_like(cheap)
+    n_checks = 0
+    while True:
+        cand = np.flatnonzero((choice >= 0) & (best < global_best))
+        if cand.size == 0:
+            return 0
+        i = int(cand[np.argmin(best[cand])])
+        if n_checks >= budget:
+            choice[cand], best[cand] = -1, np.inf
+            return 0
+        n_checks += 1
+        ok, ruled_out = check(i, int(choice[i]))
+        if ok:
+            return 1
+        excluded[i, ruled_out] = True
+        ci, bi = first_feasible(
+            values[i : i + 1],
+            cheap[i : i + 1],
+            row_check(expensive, i),
+            limit=None if limit is None else limit[i : i + 1],
+            excluded=excluded[i : i + 1],
+            group=ARM1_GROUP,
+        )
+        choice[i], best[i] = ci[0], bi[0]

@@ -51,7 +51,7 @@ from taccs.planning.branches import (
     arm1_known_bad,
     combo_slots,
     first_feasible,
-    row_check,
+    screen_global_best,
     solve_branches,
 )
 from taccs.planning.objectives import ObjectiveSettings, f_s
@@ -651,33 +651,15 @@ def plan_single(
 
         limit = tracker.personal_best[:n] if st.prune else None
         choice, best = first_feasible(values, cheap, expensive, limit=limit, group=ARM1_GROUP)
+
         # Certify every candidate that would become the new global best, least value first.
-        excluded = np.zeros_like(cheap)
-        n_cert = 0
-        while True:
-            cand = np.flatnonzero((choice >= 0) & (best < tracker.global_best))
-            if cand.size == 0:
-                break
-            i = int(cand[np.argmin(best[cand])])
-            if n_cert >= st.max_certifications:
-                # Budget spent: report the remaining would-be global bests infeasible this iteration (they
-                # keep flying; nothing uncertified becomes the global best).
-                choice[cand], best[cand] = -1, np.inf
-                break
-            n_cert += 1
-            if certify(bs.q[i, choice[i]]).ok:
-                stats["certification"] += 1
-                break
-            excluded[i, choice[i]] = True
-            ci, bi = first_feasible(
-                values[i : i + 1],
-                cheap[i : i + 1],
-                row_check(expensive, i),
-                limit=None if limit is None else limit[i : i + 1],
-                excluded=excluded[i : i + 1],
-                group=ARM1_GROUP,
-            )
-            choice[i], best[i] = ci[0], bi[0]
+        def certified(i: int, c: int) -> tuple[bool, NDArray[np.intp]]:
+            return bool(certify(bs.q[i, c]).ok), np.array([c])
+
+        budget = st.max_certifications
+        stats["certification"] += screen_global_best(
+            choice, best, tracker.global_best, budget, certified, values, cheap, expensive, limit
+        )
         feasible = choice >= 0
         rows = rows_all[:n]
         q_chosen = bs.q[rows, np.maximum(choice, 0)]
