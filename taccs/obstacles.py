@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from taccs.errors import GeometryError
 from taccs.geometry.envelope import BOX_FACES
@@ -205,6 +206,16 @@ class BoxObstacle:
         object.__setattr__(self, "faces", tuple(_readonly(f) for f in faces))
         object.__setattr__(self, "normals", _readonly(normals))
         object.__setattr__(self, "offsets", _readonly(offsets))
+
+    @classmethod
+    def axis_aligned(cls, name: str, lower: ArrayLike, upper: ArrayLike) -> BoxObstacle:
+        """A box with faces parallel to frame 1's planes, from its lowest and highest corners (3,) [m].
+
+        The vertices follow Table A1's order (bottom loop 1-4, top loop 5-8), so the default faces apply.
+        """
+        (x0, y0, z0), (x1, y1, z1) = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        loop = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        return cls(name, np.array([(x, y, z0) for x, y in loop] + [(x, y, z1) for x, y in loop]))
 
     @property
     def n_faces(self) -> int:

@@ -66,21 +66,6 @@ def cases():
     return {name: load_case(path, load_robot=False) for name, path in CASES.items()}
 
 
-def _box(name: str, lo, hi) -> BoxObstacle:
-    (x0, y0, z0), (x1, y1, z1) = lo, hi
-    v = [
-        [x0, y0, z0],
-        [x1, y0, z0],
-        [x1, y1, z0],
-        [x0, y1, z0],
-        [x0, y0, z1],
-        [x1, y0, z1],
-        [x1, y1, z1],
-        [x0, y1, z1],
-    ]
-    return BoxObstacle(name, np.array(v, dtype=float))
-
-
 def _random_q(rng: np.random.Generator, n: int, spread: float = math.pi) -> np.ndarray:
     return rng.uniform(-spread, spread, (n, 12))
 
@@ -293,7 +278,7 @@ def test_home_pair_is_r3_and_the_capsule(cases):
 def test_box_above_the_tool_is_named_and_at_the_gap(cases, gap):
     top = 6.6805  # READING.md section 3: R22 ends at 6680.5 mm
     case = cases["case1"].with_settings(
-        obstacles=(_box("Otop", (-0.2, -0.2, top + gap), (0.2, 0.2, top + 0.5)),)
+        obstacles=(BoxObstacle.axis_aligned("Otop", (-0.2, -0.2, top + gap), (0.2, 0.2, top + 0.5)),)
     )
     res = min_distance(case, np.zeros(12))
     assert res.pair == ("R22", "Otop")
@@ -305,11 +290,11 @@ def test_box_above_the_tool_is_named_and_at_the_gap(cases, gap):
 def test_containment_is_collision(cases):
     base = cases["case1"]
     # An obstacle wholly inside R5 (upper arm of arm 1: radius 198 mm about x=0, y=540 mm, z 1010..2504 mm).
-    inner = _box("Oin", (-0.05, 0.49, 1.6), (0.05, 0.59, 1.7))
+    inner = BoxObstacle.axis_aligned("Oin", (-0.05, 0.49, 1.6), (0.05, 0.59, 1.7))
     res = min_distance(base.with_settings(obstacles=(inner,)), np.zeros(12))
     assert res.distance == 0.0 and res.lower_bound == 0.0 and res.pair == ("R5", "Oin")
     # The whole robot (but R1, R2 near the capsule) inside one big box: no element crosses a face.
-    big = _box("Obig", (-3, -3, 0.3), (3, 3, 9))
+    big = BoxObstacle.axis_aligned("Obig", (-3, -3, 0.3), (3, 3, 9))
     res = min_distance(base.with_settings(obstacles=(big,)), np.zeros(12))
     assert res.distance == 0.0 and res.lower_bound == 0.0 and res.pair[1] == "Obig"
     # A cylinder obstacle inside R16 (arm 2 upper arm, radius 110 mm about x=0, y=300 mm, z 4816..5646 mm).

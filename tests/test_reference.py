@@ -44,21 +44,6 @@ def cases():
     return {name: load_case(path) for name, path in CASES.items()}
 
 
-def _box(name, lo, hi) -> BoxObstacle:
-    (x0, y0, z0), (x1, y1, z1) = lo, hi
-    v = [
-        [x0, y0, z0],
-        [x1, y0, z0],
-        [x1, y1, z0],
-        [x0, y1, z0],
-        [x0, y0, z1],
-        [x1, y0, z1],
-        [x1, y1, z1],
-        [x0, y1, z1],
-    ]
-    return BoxObstacle(name, np.array(v, dtype=float))
-
-
 def test_part_names_follow_the_urdf(cases):
     ref = ReferenceModel(cases["case1"])
     urdf = yourdfpy.URDF.load(
@@ -76,7 +61,7 @@ def test_part_names_follow_the_urdf(cases):
 def test_coal_matches_closed_forms_at_home(cases, gap):
     base = cases["case1"]
     q0 = np.zeros(12)
-    box = _box("Otop", (-0.3, -0.3, TOOL_TOP + gap), (0.3, 0.3, TOOL_TOP + 0.4))
+    box = BoxObstacle.axis_aligned("Otop", (-0.3, -0.3, TOOL_TOP + gap), (0.3, 0.3, TOOL_TOP + 0.4))
     res = exact_distance(base.with_settings(obstacles=(box,)), q0)
     assert res.pair == ("R22", "Otop")
     assert res.distance == pytest.approx(gap, abs=COAL_TOL)
