@@ -108,7 +108,11 @@ def plot_poses(
     axes = [fig.add_subplot(1, n_panels, k + 1, projection="3d") for k in range(n_panels)]
     for ax in axes:
         faces, colours = zip(*scene, strict=True)
-        ax.add_collection3d(Poly3DCollection(list(faces), facecolors=list(colours), edgecolors="none"))
+        # The panels have fixed limits (VIEW_LIMITS); autoscaling to the data only costs time and, on a fresh
+        # 3-D axes, can overflow to non-finite limits.
+        ax.add_collection3d(
+            Poly3DCollection(list(faces), facecolors=list(colours), edgecolors="none"), autolim=False
+        )
         _draw_triad(ax, np.asarray(case.target, float))
         ax.set_xlim(*VIEW_LIMITS[0])
         ax.set_ylim(*VIEW_LIMITS[1])
@@ -129,7 +133,8 @@ def plot_poses(
             faces += fs
             colours += [(*part.rgba[:3], alpha)] * len(fs)
         ax.add_collection3d(
-            Poly3DCollection(faces, facecolors=colours, edgecolors=(0, 0, 0, 0.15 * alpha), linewidths=0.2)
+            Poly3DCollection(faces, facecolors=colours, edgecolors=(0, 0, 0, 0.15 * alpha), linewidths=0.2),
+            autolim=False,
         )
         _draw_triad(ax, frames_T[i, 0], 0.3)
         _draw_triad(ax, frames_T[i, 1], 0.3)
