@@ -44,6 +44,7 @@ Unknown keys are refused, so a misspelt field cannot be silently ignored. Every 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -186,6 +187,20 @@ class Case:
                 ctx.fail("must be > 0 for every joint", field=name)
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "variable_names", tuple(self.variable_names))
+
+    @functools.cached_property
+    def clearance_model(self) -> Any:
+        """The case's :class:`~taccs.collision.clearance.ClearanceModel`, built on first use and kept."""
+        from taccs.collision.clearance import ClearanceModel  # lazy: collision is a layer above cases
+
+        return ClearanceModel.for_problem(self.robot if self.robot is not None else self.robot_path, self)
+
+    @functools.cached_property
+    def reference_model(self) -> Any:
+        """The case's :class:`~taccs.collision.reference.ReferenceModel` (Coal), built on first use."""
+        from taccs.collision.reference import ReferenceModel  # lazy: collision is a layer above cases
+
+        return ReferenceModel.for_problem(self.robot if self.robot is not None else self.robot_path, self)
 
     def with_settings(self, **overrides: Any) -> Case:
         """A copy with the given fields replaced (``dataclasses.replace``), validated again.

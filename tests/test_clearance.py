@@ -223,7 +223,7 @@ def _near_configs(case, rng, n):
 @pytest.mark.parametrize("name", ["case1", "case2"])
 def test_di_equals_brute_force(cases, name):
     case = cases[name]
-    model = ClearanceModel(case)
+    model = ClearanceModel.for_problem(case.robot_path, case)
     rng = np.random.default_rng(7)
     # Home, and two configurations whose clearance is small and set by some other pair than at home.
     cand = _random_q(rng, 400)
@@ -283,7 +283,9 @@ def test_box_above_the_tool_is_named_and_at_the_gap(cases, gap):
     res = min_distance(case, np.zeros(12))
     assert res.pair == ("R22", "Otop")
     assert res.distance == pytest.approx(gap, abs=EXACT_TOL)  # the end disc and the box face are exact
-    assert res.lower_bound == pytest.approx(max(gap - ClearanceModel(case).env.parts[21].spacing / 2, 0.0))
+    assert res.lower_bound == pytest.approx(
+        max(gap - ClearanceModel.for_problem(case.robot_path, case).env.parts[21].spacing / 2, 0.0)
+    )
     assert res.point_obstacle[2] == pytest.approx(top + gap)
 
 
@@ -305,7 +307,7 @@ def test_containment_is_collision(cases):
 
 def test_mounted_parts_ignore_the_capsule(cases):
     case = cases["case1"].with_settings(obstacles=())
-    model = ClearanceModel(case)
+    model = ClearanceModel.for_problem(case.robot_path, case)
     res = model.distance(np.zeros(12))
     assert res.pair[0] not in ("R1", "R2")  # R1 lies inside the capsule, R2 stands in it
     assert not model.allowed[model.env.part_index("R1"), -1] and model.allowed[model.env.part_index("R3"), -1]
@@ -314,7 +316,7 @@ def test_mounted_parts_ignore_the_capsule(cases):
 # ------------------------------------------------------------------------------------------------ swept bound
 def test_swept_bound_bounds_every_surface_point(cases):
     case = cases["case1"]
-    model = ClearanceModel(case)
+    model = ClearanceModel.for_problem(case.robot_path, case)
     env = model.env
     radii = swept_bound(case)
     assert radii.shape == (12,) and (radii > 0).all()
@@ -350,3 +352,18 @@ def test_swept_bound_bounds_every_surface_point(cases):
     Rb, pb = env.transforms(qb)
     moved = np.linalg.norm(np.einsum("nkij,kj->nki", Rb[:, k], pts) + pb[:, k] - world, axis=2).max(axis=1)
     assert (moved <= np.abs(qb - q) @ radii + 1e-12).all()
+
+
+def test_models_are_explicit_objects(cases):
+    """A model built from a robot and a problem gives what the case's own (kept) model gives; the module
+    functions take either, and refuse anything else by name."""
+    case = cases["case1"]
+    assert case.clearance_model is case.clearance_model  # built once per case, kept by the case
+    model = ClearanceModel.for_problem(case.robot_path, case)
+    assert model is not case.clearance_model
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, (5, 12))
+    a, b = min_distance_batch(model, q), min_distance_batch(case, q)
+    np.testing.assert_array_equal(a.distance, b.distance)
+    np.testing.assert_array_equal(swept_bound(model), swept_bound(case))
+    with pytest.raises(TypeError, match="ClearanceModel or a Case"):
+        min_distance(object(), q[0])

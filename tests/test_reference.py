@@ -45,7 +45,7 @@ def cases():
 
 
 def test_part_names_follow_the_urdf(cases):
-    ref = ReferenceModel(cases["case1"])
+    ref = ReferenceModel.for_problem(cases["case1"].robot, cases["case1"])
     urdf = yourdfpy.URDF.load(
         str(ROOT / "urdf" / "taccs.urdf"), build_collision_scene_graph=False, load_collision_meshes=False
     )

@@ -33,7 +33,6 @@ and true distance > U >= lower_bound, so neither result changes.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,17 +116,20 @@ class ClearanceBatch:
 
 
 class ClearanceModel:
-    """Per-case precomputation of Eq. 6: the robot envelope, the scene, element tables. Build once, reuse.
+    """Precomputation of Eq. 6 for one robot and one scene: the robot envelope, the scene, element tables.
+    Build once (it owns no global state), pass it down, reuse.
 
     Args:
-        case: a :class:`~taccs.case.Case` (uses ``robot_path``, ``slice_spacing``, ``obstacles``, ``capsule``,
-            ``epsilon``).
+        robot: a :class:`~taccs.kinematics.robot.Robot`, or the path of its URDF.
+        obstacles: the obstacles (boxes and cylinders; the capsule excluded).
+        capsule: the hull the robot is mounted on (a cylinder), or ``None``.
+        epsilon: the envelope error of cylindrical obstacles [m] (Section 3).
+        slice_spacing: the largest spacing ``h`` [m] between the circle slices of a robot cylinder.
     """
 
-    def __init__(self, case) -> None:
-        robot = getattr(case, "robot", None)
-        self.env = RobotEnvelope(case.robot_path if robot is None else robot, case.slice_spacing)
-        self.scene = Scene.from_case(case)
+    def __init__(self, robot, obstacles, capsule, epsilon: float, slice_spacing: float) -> None:
+        self.env = RobotEnvelope(robot, slice_spacing)
+        self.scene = Scene(tuple(obstacles), capsule, epsilon)
         env, sc = self.env, self.scene
         n_parts, n_obs = len(env.parts), len(sc.polytopes)
         self.allowed = np.ones((n_parts, n_obs), dtype=bool)
@@ -191,6 +193,12 @@ class ClearanceModel:
         self.part_names = env.part_names
         self.obstacle_names = sc.names
         self._swept: NDArray[np.float64] | None = None
+
+    @classmethod
+    def for_problem(cls, robot, problem) -> ClearanceModel:
+        """The model of a problem: anything with ``obstacles``, ``capsule``, ``epsilon``, ``slice_spacing``
+        (a :class:`~taccs.case.Case` or a ``taccs.problem.Problem``)."""
+        return cls(robot, problem.obstacles, problem.capsule, problem.epsilon, problem.slice_spacing)
 
     # ------------------------------------------------------------------------------------------------ API
     @property
@@ -303,15 +311,14 @@ def _reduce(m: ClearanceModel, n_cfg: int, cands: _pipeline.Candidates, cap: flo
 
 
 # ---------------------------------------------------------------------------------------------- module API
-_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def clearance_model(case) -> ClearanceModel:
-    """The :class:`ClearanceModel` of ``case``, built on first use and cached while the case lives."""
-    model = _MODELS.get(case)
-    if model is None:
-        model = ClearanceModel(case)
-        _MODELS[case] = model
+def clearance_model(source) -> ClearanceModel:
+    """The :class:`ClearanceModel` of ``source``: the model itself, or a case's ``clearance_model`` (a
+    :class:`~taccs.case.Case` builds it on first use and keeps it)."""
+    if isinstance(source, ClearanceModel):
+        return source
+    model = getattr(source, "clearance_model", None)
+    if not isinstance(model, ClearanceModel):
+        raise TypeError(f"expected a ClearanceModel or a Case, got {type(source).__name__}")
     return model
 
 
@@ -319,7 +326,7 @@ def min_distance(case, q12: ArrayLike, cap: float | None = None) -> ClearanceRes
     """Envelope clearance DI (Eq. 6) of one configuration, with its certified lower bound.
 
     Args:
-        case: a :class:`~taccs.case.Case`.
+        case: a :class:`ClearanceModel`, or a :class:`~taccs.case.Case` (its ``clearance_model``).
         q12: joint angles [rad], shape (12,) (arm 1 J1-J6, arm 2 J1-J6).
         cap: distances above ``cap`` [m] may be reported as ``cap`` (``capped``); ``None``: exact.
 

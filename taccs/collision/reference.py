@@ -20,7 +20,6 @@ the base, and each arm against its own non-neighbouring links.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import coal
@@ -70,19 +69,25 @@ def _obstacle_geometry(obs) -> tuple[coal.CollisionGeometry, pin.SE3]:
 
 
 class ReferenceModel:
-    """Pinocchio + Coal model of one case: robot collision geometry, obstacles, and the pairs to check.
+    """Pinocchio + Coal model of a robot among obstacles: collision geometry, obstacles, the pairs to check.
 
     Attributes:
         model, data: the Pinocchio model of the case's URDF.
         geom: the GeometryModel (robot parts first, then the obstacles, the capsule last).
         part_names: robot part of each robot geometry object; ``obstacle_names``: the obstacles.
         self_pairs: the (part a, part b) pairs of the self-distance check.
+
+    Args:
+        robot: a :class:`~taccs.kinematics.robot.Robot`, or the path of its URDF.
+        obstacles: the obstacles (boxes and cylinders; the capsule excluded).
+        capsule: the hull the robot is mounted on (a cylinder), or ``None``; the parts in ``MOUNTED_PARTS``
+            are not checked against it.
     """
 
-    def __init__(self, case) -> None:
-        path = str(case.robot_path)
-        robot = getattr(case, "robot", None)
-        robot = load_robot(case.robot_path) if robot is None else robot
+    def __init__(self, robot, obstacles, capsule) -> None:
+        if not hasattr(robot, "model"):  # a URDF path
+            robot = load_robot(robot)
+        path = str(getattr(robot, "urdf_path", robot))
         self.model = robot.model
         self.data = self.model.createData()
         # q12 is the chain order; Pinocchio's q must be the same (one revolute joint per q entry, in order).
@@ -95,7 +100,7 @@ class ReferenceModel:
         # The same collision geometry and part names as the envelope (one reader of the URDF).
         geom, self.part_names, self._part_moving = robot_geometry(robot)
         n_robot = len(geom.geometryObjects)
-        obstacles = (*case.obstacles, case.capsule)
+        obstacles = (*obstacles, *(() if capsule is None else (capsule,)))
         self.obstacle_names = tuple(o.name for o in obstacles)
         for obs in obstacles:
             shape, placement = _obstacle_geometry(obs)
@@ -104,7 +109,7 @@ class ReferenceModel:
         self._obs_pairs: list[tuple[int, int]] = []
         for i, part in enumerate(self.part_names):
             for j, obs in enumerate(obstacles):
-                if obs is case.capsule and part in MOUNTED_PARTS:
+                if capsule is not None and obs is capsule and part in MOUNTED_PARTS:
                     continue
                 self._obs_pairs.append((i, j))
         self._self_pairs = self._select_self_pairs(geom, n_robot)
@@ -132,6 +137,12 @@ class ReferenceModel:
         for a, b in self._self_pairs:
             self_geom.addCollisionPair(pin.CollisionPair(a, b))
         self._self_geom, self._self_gdata = self_geom, pin.GeometryData(self_geom)
+
+    @classmethod
+    def for_problem(cls, robot, problem) -> ReferenceModel:
+        """The model of a problem: anything with ``obstacles`` and ``capsule`` (a :class:`~taccs.case.Case`
+        or a ``taccs.problem.Problem``)."""
+        return cls(robot, problem.obstacles, problem.capsule)
 
     def _select_self_pairs(self, geom: pin.GeometryModel, n_robot: int) -> list[tuple[int, int]]:
         """Pairs of robot parts that are neither rigidly joined, nor on joints connected to each other, nor in
@@ -241,15 +252,14 @@ def _check_q(q12: ArrayLike) -> NDArray[np.float64]:
     return q
 
 
-_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def reference_model(case) -> ReferenceModel:
-    """The :class:`ReferenceModel` of ``case``, built on first use and cached while the case lives."""
-    model = _MODELS.get(case)
-    if model is None:
-        model = ReferenceModel(case)
-        _MODELS[case] = model
+def reference_model(source) -> ReferenceModel:
+    """The :class:`ReferenceModel` of ``source``: the model itself, or a case's ``reference_model`` (a
+    :class:`~taccs.case.Case` builds it on first use and keeps it)."""
+    if isinstance(source, ReferenceModel):
+        return source
+    model = getattr(source, "reference_model", None)
+    if not isinstance(model, ReferenceModel):
+        raise TypeError(f"expected a ReferenceModel or a Case, got {type(source).__name__}")
     return model
 
 
@@ -272,7 +282,7 @@ def self_distance_pairs(case, q: ArrayLike) -> tuple[NDArray[np.float64], tuple[
     """Coal distance of every checked pair of robot parts (both arms, the docking link), per configuration.
 
     Args:
-        case: a :class:`~taccs.case.Case`.
+        case: a :class:`ReferenceModel`, or a :class:`~taccs.case.Case` (its ``reference_model``).
         q: joint angles [rad], shape (N, 12) or (12,).
 
     Returns:

@@ -193,6 +193,10 @@ class Scene:
             raise KeyError(f"the scene has no obstacle {name!r}; it has {', '.join(self.names)}") from None
 
     @classmethod
-    def from_case(cls, case) -> Scene:
-        """The scene of a :class:`~taccs.case.Case` (its obstacles and capsule, its epsilon)."""
-        return cls(tuple(case.obstacles), case.capsule, case.epsilon)
+    def for_problem(cls, problem) -> Scene:
+        """The scene of anything with ``obstacles``, ``capsule`` and ``epsilon`` (a :class:`~taccs.case.Case`
+        or a ``taccs.problem.Problem``)."""
+        return cls(tuple(problem.obstacles), problem.capsule, problem.epsilon)
+
+    #: The same, under its older name.
+    from_case = for_problem
