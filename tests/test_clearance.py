@@ -367,3 +367,46 @@ def test_models_are_explicit_objects(cases):
     np.testing.assert_array_equal(swept_bound(model), swept_bound(case))
     with pytest.raises(TypeError, match="ClearanceModel or a Case"):
         min_distance(object(), q[0])
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_compiled_kernel_equals_numpy_reference(cases, name):
+    """The compiled kernel (taccs.collision._compiled) against the numpy pipeline, the reference: DI and the
+    lower bound to 1e-12 on random and planner-like configurations, with and without a cap; the same pair
+    wherever the distance is positive and attained by one pair only (ties may pick either), and the closest
+    points at that distance."""
+    from taccs.collision import _kernel_choice
+
+    case = cases[name]
+    model = case.clearance_model
+    rng = np.random.default_rng(11)
+    q_rand = rng.uniform(-np.pi, np.pi, (600, 12))
+    q_near = case.q_start + rng.normal(0.0, 0.4, (600, 12))
+    q = np.vstack([q_rand, q_near])
+    out = (
+        np.empty(1),
+        np.empty(1),
+        np.empty(1, np.intp),
+        np.empty(1, np.intp),
+        np.empty((1, 3)),
+        np.empty((1, 3)),
+    )
+    assert _kernel_choice.wait_compiled((q[:1], 1.0, *model._tables, *out)) is not None
+    for cap in (None, 0.1):
+        fast, ref = model.distance_batch(q, cap), model.reference_batch(q, cap)
+        np.testing.assert_allclose(fast.distance, ref.distance, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fast.capped, ref.capped)
+        assert 0.05 < np.mean(ref.distance == 0.0) < 0.95  # both regimes are exercised
+        pos = (ref.distance > 0) & ~ref.capped
+        same = fast.part[pos] == ref.part[pos]
+        assert same.mean() > 0.99  # the rest are ties
+        d_fast = np.linalg.norm(fast.point_robot - fast.point_obstacle, axis=1)
+        np.testing.assert_allclose(d_fast[pos], ref.distance[pos], rtol=0, atol=1e-9)
+
+
+def test_clearance_rejects_nan(cases):
+    q = np.zeros(12)
+    q[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        min_distance(cases["case1"], q)

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from taccs.collision import _pipeline
+from taccs.collision import _kernel_choice, _pipeline
 from taccs.collision.robot_envelope import N_JOINTS, RobotEnvelope
 from taccs.collision.scene import Scene
 
@@ -193,6 +193,53 @@ class ClearanceModel:
         self.part_names = env.part_names
         self.obstacle_names = sc.names
         self._swept: NDArray[np.float64] | None = None
+        # The same tables in the argument order of the compiled kernel (taccs.collision._compiled).
+        order = np.argsort(env.face_part, kind="stable")
+        self._tables = tuple(
+            np.ascontiguousarray(a)
+            for a in (
+                *env.robot._poe_tables,
+                env.part_n_moving,
+                env.part_seg_a,
+                env.part_seg_b,
+                self.half_h,
+                self.p_R0,
+                self.p_o0,
+                self.p_is_box,
+                self.p_n_int.astype(np.intp),
+                self.p_half,
+                self.ap_p,
+                self.ap_o,
+                self.ap_radii,
+                sc.seg_a,
+                sc.seg_b,
+                self.o_fstart,
+                self.o_fcount,
+                self.o_vstart,
+                self.o_vcount,
+                sc.vertices,
+                sc.face_normal,
+                sc.face_offset,
+                sc.face_nverts,
+                sc.face_verts,
+                sc.face_edge_n,
+                sc.face_edge_c,
+                sc.face_edge_nu,
+                sc.face_edge_cu,
+                sc.face_edge_nbr,
+                self.r_start,
+                self.r_count,
+                self.r_centre,
+                self.r_normal,
+                self.r_radius,
+                self.r_is_disc,
+                self.r_k,
+                self.f_start,
+                self.f_count,
+                self.f_verts,
+                self.f_k,
+            )
+        )
 
     @classmethod
     def for_problem(cls, robot, problem) -> ClearanceModel:
@@ -215,7 +262,14 @@ class ClearanceModel:
             raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
         return self.distance_batch(q[None], cap)[0]
 
-    def distance_batch(self, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
+    def reference_batch(self, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
+        """:meth:`distance_batch` by the numpy pipeline (:mod:`taccs.collision._pipeline`), the reference
+        the compiled kernel is tested against; slower, the same results to round-off."""
+        return self.distance_batch(q, cap, _compiled=False)
+
+    def distance_batch(
+        self, q: ArrayLike, cap: float | None = None, *, _compiled: bool = True
+    ) -> ClearanceBatch:
         """DI (Eq. 6) for a batch of configurations.
 
         Args:
@@ -228,9 +282,22 @@ class ClearanceModel:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != N_JOINTS:
             raise ValueError(f"q must have shape (N, {N_JOINTS}), got {q.shape}")
+        if not np.isfinite(q).all():
+            raise ValueError(f"q contains NaN/inf (rows {np.flatnonzero(~np.isfinite(q).all(axis=1))[:5]})")
         if cap is not None and not cap > 0:
             raise ValueError(f"cap must be > 0 (m) or None, got {cap!r}")
         cap = np.inf if cap is None else float(cap)
+        if _compiled:
+            n = q.shape[0]
+            out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+            args = (np.ascontiguousarray(q), cap, *self._tables, *out, np.empty((n, 3)))
+            kernel = _kernel_choice.kernel(args)
+            if kernel is not None:
+                kernel(*args)
+                dist, lower, part, obst, xr, yo = args[-6:]
+                return ClearanceBatch(
+                    dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
+                )
         if len(q) <= _CHUNK:
             return _evaluate(self, q, cap)
         # Chunks keep the working arrays in cache; the results are the same.
