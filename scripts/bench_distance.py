@@ -1,17 +1,13 @@
 """Benchmark the envelope clearance DI (Eq. 6) against Coal's exact distances through Pinocchio.
 
-For each case, on the same configurations (planner-like: IK solutions of random layer-1 poses within Table 4's
-bounds, points on the way to them from the start, and one joint-space motion of 300 samples), it times, per
-configuration:
-
-* the envelope DI called on one configuration at a time (``min_distance``),
-* the envelope DI batched over a swarm of 15, over 1,000 configurations, and over the motion,
-* the same batches with ``cap`` (distances above it reported as ">= cap"), as the planner calls it,
-* Coal through Pinocchio (``pin.computeDistances`` on the same robot-obstacle pairs, one configuration at a
-  time),
-
-and prints the times and their ratios to Coal. The floor it checks: batched envelope DI costs no more per
-configuration than the Coal reference. Results also go to ``OUT/bench_distance.json``.
+For each case it times, per configuration: Coal as a bare ``pin.computeDistances`` loop on the same geometry
+model and the same 196 robot x obstacle pairs (the baseline), ``exact_distance`` (the same Coal call plus
+reading the closest pair), the envelope DI on one configuration at a time (``min_distance``), over swarms of
+15, and over batches of 1,000 (planner-like: IK solutions of random layer-1 poses and points on the way to
+them; uniformly random in the joint ranges; and 1,000 samples along one joint-space motion), once with
+``cap``, and the numpy reference pipeline; it prints each time and its speed as a multiple of Coal's
+(higher is faster). The compiled kernel is compiled (or loaded from numba's cache) before timing. Results
+also go to ``OUT/bench_distance.json``. No assertion: the issue's goals are read off the printed ratios.
 
 Usage: ``python scripts/bench_distance.py [--seed 0] [--out results/] [--repeat 5] [--cap 0.1]``
 """
@@ -24,8 +20,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from taccs.case import load_case
+from taccs.collision._kernel_choice import wait_compiled
 from taccs.collision.clearance import clearance_model
 from taccs.collision.reference import reference_model
 from taccs.kinematics.pose import frame2_pose
@@ -56,40 +54,57 @@ def bench_case(name: str, rng: np.random.Generator, repeat: int, cap: float) -> 
     case = load_case(ROOT / "configs" / f"{name}.yaml")
     model, ref = clearance_model(case), reference_model(case)
     q = planner_configs(case, rng, 1000)
+    q_random = rng.uniform(case.joint_lower, case.joint_upper, (1000, 12))
     goal = planner_configs(case, rng, 1)[0]
-    motion = case.q_start + np.linspace(0.0, 1.0, 300)[:, None] * (goal - case.q_start)
+    motion = case.q_start + np.linspace(0.0, 1.0, 1000)[:, None] * (goal - case.q_start)
+    out = [np.empty(1), np.empty(1), np.empty(1, np.intp), np.empty(1, np.intp), np.empty((1, 3))]
+    compiled = wait_compiled((q[:1], 1.0, *model._tables, *out, np.empty((1, 3)))) is not None
     model.distance_batch(q[:15])  # warm-up (first-call allocations)
-    n_single = 100
+    n_single = 200
+    # The Coal baseline: a bare pin.computeDistances loop on the same geometry model and the same 196 robot x
+    # obstacle pairs (not the mounted parts against the capsule), nothing read back.
+    pmodel, pdata, geom, gdata = ref.model, ref.data, ref._obs_geom, ref._obs_gdata
+    n_pairs = len(geom.collisionPairs)
 
-    def coal_loop(qs):
+    def coal_bare(qs):
         for row in qs:
-            ref.distance(row)
+            pin.computeDistances(pmodel, pdata, geom, gdata, row)
 
     def single_loop(qs, c=None):
         for row in qs:
             model.distance(row, cap=c)
 
+    def exact_loop(qs):
+        for row in qs:
+            ref.distance(row)
+
     rows = {}
-    coal = best_time(lambda: coal_loop(q[:200]), max(1, repeat // 2)) / 200
-    rows["coal (per-configuration loop)"] = coal
-    rows["envelope single"] = best_time(lambda: single_loop(q[:n_single]), max(1, repeat // 2)) / n_single
-    for label, qs in (("swarm 15", q[:15]), ("batch 1000", q), ("motion 300", motion)):
-        rows[f"envelope {label}"] = best_time(lambda qs=qs: model.distance_batch(qs), repeat) / len(qs)
-        rows[f"envelope {label}, cap {cap:g} m"] = best_time(
-            lambda qs=qs: model.distance_batch(qs, cap=cap), repeat
-        ) / len(qs)
-    rows[f"envelope single, cap {cap:g} m"] = (
-        best_time(lambda: single_loop(q[:n_single], cap), max(1, repeat // 2)) / n_single
+    coal = best_time(lambda: coal_bare(q[:300]), max(1, repeat // 2)) / 300
+    rows["Coal pin.computeDistances (bare loop)"] = coal
+    rows["exact_distance (Coal, per configuration)"] = (
+        best_time(lambda: exact_loop(q[:300]), max(1, repeat // 2)) / 300
     )
+    rows["envelope single"] = best_time(lambda: single_loop(q[:n_single]), max(1, repeat // 2)) / n_single
+    swarms = [q[i : i + 15] for i in range(0, 990, 15)]
+    rows["envelope swarm 15"] = best_time(lambda: [model.distance_batch(s) for s in swarms], repeat) / 990
+    for label, qs in (
+        ("batch 1000 planner-like", q),
+        ("batch 1000 random", q_random),
+        ("batch 1000 motion", motion),
+    ):
+        rows[f"envelope {label}"] = best_time(lambda qs=qs: model.distance_batch(qs), repeat) / len(qs)
+    rows[f"envelope batch 1000 planner-like, cap {cap:g} m"] = best_time(
+        lambda: model.distance_batch(q, cap=cap), repeat
+    ) / len(q)
+    rows["numpy reference, batch 1000 planner-like"] = best_time(lambda: model.reference_batch(q), 1) / len(q)
     di = model.distance_batch(q)
     return {
         "case": name,
+        "compiled": compiled,
+        "coal_pairs": n_pairs,
         "per_config_s": rows,
         "coal_s": coal,
         "colliding_fraction": float(np.mean(di.distance == 0.0)),
-        "batch_1000_whole_ms": rows["envelope batch 1000"] * 1000 * 1e3,
-        "swarm_15_whole_ms": rows["envelope swarm 15"] * 15 * 1e3,
-        "motion_300_whole_ms": rows["envelope motion 300"] * 300 * 1e3,
     }
 
 
@@ -98,31 +113,25 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the configurations")
     parser.add_argument("--out", type=Path, default=ROOT / "results", help="folder for bench_distance.json")
     parser.add_argument("--repeat", type=int, default=5, help="repetitions; the least time counts")
-    parser.add_argument("--cap", type=float, default=0.1, help="cap [m] of the capped runs")
+    parser.add_argument("--cap", type=float, default=0.1, help="cap [m] of the capped run")
     parser.add_argument("--cases", nargs="+", default=["case1", "case2"])
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     results = []
-    ok = True
     for name in args.cases:
         res = bench_case(name, rng, args.repeat, args.cap)
         results.append(res)
         coal = res["coal_s"]
-        print(f"\n{name}: {res['colliding_fraction']:.0%} of the 1000 configurations in collision")
-        print(f"  {'method':40s} {'us/config':>10s} {'x Coal':>8s}")
-        for label, t in res["per_config_s"].items():
-            print(f"  {label:40s} {t * 1e6:10.1f} {t / coal:8.3f}")
         print(
-            f"  whole calls: swarm 15 {res['swarm_15_whole_ms']:.2f} ms, motion 300 "
-            f"{res['motion_300_whole_ms']:.2f} ms, batch 1000 {res['batch_1000_whole_ms']:.1f} ms (no cap)"
+            f"\n{name}: {res['colliding_fraction']:.0%} of 1000 planner-like configurations in collision; "
+            f"compiled kernel {'on' if res['compiled'] else 'OFF (numpy)'}; Coal on {res['coal_pairs']} pairs"
         )
-        batched = [t for label, t in res["per_config_s"].items() if "batch" in label or "swarm" in label]
-        floor = max(batched) <= coal
-        ok &= floor
-        print(f"  floor (batched envelope <= Coal per configuration): {'met' if floor else 'NOT MET'}")
+        print(f"  {'method':48s} {'us/config':>10s} {'speed x Coal':>13s}")
+        for label, t in res["per_config_s"].items():
+            print(f"  {label:48s} {t * 1e6:10.1f} {coal / t:13.2f}")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "bench_distance.json").write_text(json.dumps(results, indent=2))
-    print(f"\nwrote {args.out / 'bench_distance.json'}; floor {'met' if ok else 'NOT MET'} in every case")
+    print(f"\nwrote {args.out / 'bench_distance.json'}")
 
 
 if __name__ == "__main__":

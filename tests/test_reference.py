@@ -175,3 +175,10 @@ def test_lower_bound_is_certified_against_coal(cases, name):
     assert (np.abs(err) <= case.epsilon + half_h).all()
     # Where they touch, the envelope says so within h/2.
     assert (env.distance[~free] <= half_h + COAL_TOL).all()
+
+
+def test_exact_distance_rejects_nan(cases):
+    q = np.zeros(12)
+    q[0] = np.inf
+    with pytest.raises(ValueError, match="q12 contains NaN/inf"):
+        exact_distance(cases["case1"], q)

@@ -137,6 +137,14 @@ class ReferenceModel:
         for a, b in self._self_pairs:
             self_geom.addCollisionPair(pin.CollisionPair(a, b))
         self._self_geom, self._self_gdata = self_geom, pin.GeometryData(self_geom)
+        # Robot parts, obstacles and the robot x obstacle pairs only: pin.computeDistances returns the index
+        # of the closest pair, so a query reads one result instead of looping over all of them in Python.
+        obs_geom = pin.GeometryModel()
+        for g in geom.geometryObjects:
+            obs_geom.addGeometryObject(g)
+        for i, j in self._obs_pairs:
+            obs_geom.addCollisionPair(pin.CollisionPair(i, n_robot + j))
+        self._obs_geom, self._obs_gdata = obs_geom, pin.GeometryData(obs_geom)
 
     @classmethod
     def for_problem(cls, robot, problem) -> ReferenceModel:
@@ -173,19 +181,16 @@ class ReferenceModel:
     def _compute(self, q: NDArray[np.float64]) -> None:
         pin.computeDistances(self.model, self.data, self.geom, self.gdata, q)
 
-    def _best(self, lo: int, hi: int) -> tuple[int, float, NDArray[np.float64], NDArray[np.float64]]:
-        res = self.gdata.distanceResults
-        dists = np.array([res[k].min_distance for k in range(lo, hi)])
-        k = int(np.argmin(dists))
-        r = res[lo + k]
-        return k, max(float(dists[k]), 0.0), np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
+    def _closest_obstacle_pair(self, q: NDArray[np.float64]):
+        k = pin.computeDistances(self.model, self.data, self._obs_geom, self._obs_gdata, q)
+        return k, self._obs_gdata.distanceResults[k]
 
     def distance(self, q12: ArrayLike) -> ClearanceResult:
         """Exact robot-obstacle distance for one configuration (12,) [rad]; ``lower_bound == distance``."""
-        q = _check_q(q12)
-        self._compute(q)
-        k, d, x, y = self._best(0, self._n_obs_pairs)
+        k, r = self._closest_obstacle_pair(_check_q(q12))
+        d = max(r.min_distance, 0.0)
         i, j = self._obs_pairs[k]
+        x, y = np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
         return ClearanceResult(d, d, (self.part_names[i], self.obstacle_names[j]), x, y)
 
     def distance_batch(self, q: ArrayLike) -> ClearanceBatch:
@@ -193,15 +198,22 @@ class ReferenceModel:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != N_JOINTS:
             raise ValueError(f"q must have shape (N, {N_JOINTS}), got {q.shape}")
+        if not np.isfinite(q).all():
+            raise ValueError("q contains NaN/inf; joint angles must be finite [rad]")
         n = q.shape[0]
         d = np.empty(n)
         part = np.empty(n, dtype=np.intp)
         obst = np.empty(n, dtype=np.intp)
         x, y = np.empty((n, 3)), np.empty((n, 3))
-        for t in range(n):
-            self._compute(q[t])
-            k, d[t], x[t], y[t] = self._best(0, self._n_obs_pairs)
-            part[t], obst[t] = self._obs_pairs[k]
+        pair_p = np.array([i for i, _ in self._obs_pairs], dtype=np.intp)
+        pair_o = np.array([j for _, j in self._obs_pairs], dtype=np.intp)
+        k = np.empty(n, dtype=np.intp)
+        for t in range(n):  # one Coal call per configuration; only its closest pair is read
+            k[t], r = self._closest_obstacle_pair(q[t])
+            d[t] = r.min_distance
+            x[t], y[t] = r.getNearestPoint1(), r.getNearestPoint2()
+        np.maximum(d, 0.0, out=d)
+        part[:], obst[:] = pair_p[k], pair_o[k]
         return ClearanceBatch(
             d, d.copy(), part, obst, x, y, np.zeros(n, dtype=bool), self.part_names, self.obstacle_names
         )
@@ -229,6 +241,8 @@ class ReferenceModel:
         qb = np.atleast_2d(qa)
         if qb.ndim != 2 or qb.shape[1] != N_JOINTS:
             raise ValueError(f"q must have shape (N, {N_JOINTS}) or ({N_JOINTS},), got {qa.shape}")
+        if not np.isfinite(qb).all():
+            raise ValueError("q contains NaN/inf; joint angles must be finite [rad]")
         out = np.empty((qb.shape[0], len(self._self_pairs)))
         res = self._self_gdata.distanceResults
         for t, row in enumerate(qb):
@@ -239,16 +253,20 @@ class ReferenceModel:
 
     def self_distance(self, q12: ArrayLike) -> SelfDistanceResult:
         """Least distance between non-adjacent robot parts of one configuration (12,) [rad]."""
-        self._compute(_check_q(q12))
-        k, d, x, y = self._best(self._n_obs_pairs, self._n_obs_pairs + len(self._self_pairs))
+        q = _check_q(q12)
+        k = pin.computeDistances(self.model, self.data, self._self_geom, self._self_gdata, q)
+        r = self._self_gdata.distanceResults[k]
         a, b = self._self_pairs[k]
-        return SelfDistanceResult(d, (self.part_names[a], self.part_names[b]), x, y)
+        x, y = np.array(r.getNearestPoint1()), np.array(r.getNearestPoint2())
+        return SelfDistanceResult(max(r.min_distance, 0.0), (self.part_names[a], self.part_names[b]), x, y)
 
 
 def _check_q(q12: ArrayLike) -> NDArray[np.float64]:
     q = np.asarray(q12, dtype=float)
     if q.shape != (N_JOINTS,):
         raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
+    if not np.isfinite(q).all():
+        raise ValueError(f"q12 contains NaN/inf ({q.tolist()}); joint angles must be finite [rad]")
     return q
 
 
