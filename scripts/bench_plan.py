@@ -32,7 +32,8 @@ from pathlib import Path
 from typing import Any
 
 from taccs.case import load_case
-from taccs.planning.report import METHODS, PAPER_TABLE3, reduction
+from taccs.planning.api import METHODS
+from taccs.results.tables import PAPER_TABLE3, reduction
 
 _REPO = Path(__file__).resolve().parents[1]
 _DEFAULT_CASES = [str(_REPO / "configs" / "case1.yaml"), str(_REPO / "configs" / "case2.yaml")]

@@ -36,7 +36,8 @@ from taccs.planning.feasible_space import (
     feasible_bounds,
     sample_feasible_space,
 )
-from taccs.planning.report import PAPER_BOUNDS, plot_point_clouds, write_csv
+from taccs.results.figures import plot_point_clouds
+from taccs.results.tables import PAPER_BOUNDS, write_csv
 
 _NAMES = ("dx", "dy", "dz", "alpha", "beta", "gamma")
 _UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")

@@ -44,15 +44,13 @@ from typing import Any
 import numpy as np
 
 from taccs.case import load_case
-from taccs.planning.report import (
+from taccs.results.figures import plot_clearance, plot_iteration_curves, plot_joint_curves
+from taccs.results.tables import (
     METHODS,
     TABLE3_COLUMNS,
     TABLE4_COLUMNS,
     RunRecord,
     gap_to_best,
-    plot_clearance,
-    plot_iteration_curves,
-    plot_joint_curves,
     table3_rows,
     table4_rows,
     write_csv,

@@ -8,7 +8,7 @@ Typical use::
     import taccs
 
     case = taccs.load_case("configs/case1.yaml")       # obstacles, target, limits, PSO settings (SI)
-    plan = taccs.plan(case, method="bilayer", seed=0)  # certified collision-free motion
+    plan = taccs.plan(case, seed=0)                    # the F optimum, certified collision-free
     print(plan.F, plan.min_clearance, plan.min_clearance_pair)
     plan.to_json("plan.json")
 
@@ -64,15 +64,26 @@ _LAZY = {
     "exact_distance_batch": "taccs.collision.reference",
     "self_distance": "taccs.collision.reference",
     # trajectories and planning
-    "TwoArmTrajectory": "taccs.trajectory.quintic",
+    "Motion": "taccs.trajectory.motion",
+    "Segment": "taccs.trajectory.motion",
     "min_duration": "taccs.trajectory.quintic",
-    "PSOSettings": "taccs.planning.pso",
+    "register_energy": "taccs.trajectory.energy",
+    # problems, settings and planning
+    "Problem": "taccs.problem",
+    "PlannerConfig": "taccs.settings",
+    "PSOSettings": "taccs.settings",
+    "ObjectiveSettings": "taccs.settings",
+    "SearchSettings": "taccs.settings",
+    "RefineSettings": "taccs.settings",
+    "CertificationSettings": "taccs.settings",
+    "Workspace": "taccs.planning.workspace",
     "pso_minimize": "taccs.planning.pso",
-    "ObjectiveSettings": "taccs.planning.objectives",
     "plan": "taccs.planning.api",
-    "Plan": "taccs.planning.plan",
-    "PlannerSettings": "taccs.planning.plan",
-    "load_plan": "taccs.planning.plan",
+    "plan_problem": "taccs.planning.api",
+    "METHODS": "taccs.planning.api",
+    "DEFAULT_METHOD": "taccs.planning.api",
+    "Plan": "taccs.planning.result",
+    "load_plan": "taccs.planning.result",
     "sample_feasible_space": "taccs.planning.feasible_space",
     "feasible_bounds": "taccs.planning.feasible_space",
     # campaigns

@@ -48,6 +48,7 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +64,9 @@ from taccs.obstacles import (
     PolytopeDefect,
     validate_polytope,
 )
+from taccs.problem import Problem
+from taccs.settings import ObjectiveSettings, PlannerConfig, PSOSettings
+from taccs.trajectory.energy import get_energy
 
 #: The repository root; relative ``robot:`` paths are resolved against it.
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -222,6 +226,34 @@ class Case:
         """A copy with some objective settings replaced, e.g. ``case.with_objective(w1=0.3, w2=0.7)``."""
         return dataclasses.replace(
             self, objective=_parse_objective(_Context(self.path), {**self.objective, **settings})
+        )
+
+    @cached_property
+    def problem(self) -> Problem:
+        """The planning problem of this case (typed, immutable, SI), built once."""
+        return Problem(
+            name=self.name,
+            obstacles=self.obstacles,
+            capsule=self.capsule,
+            target=self.target,
+            q_start=self.q_start,
+            bounds=self.bounds,
+            joint_lower=self.joint_lower,
+            joint_upper=self.joint_upper,
+            v_max=self.v_max,
+            a_max=self.a_max,
+            T_max=self.T_max,
+            clearance_threshold=self.clearance_threshold,
+            epsilon=self.epsilon,
+            slice_spacing=self.slice_spacing,
+        )
+
+    @cached_property
+    def planner_config(self) -> PlannerConfig:
+        """The planner configuration of this case: its PSO layers and objective, defaults for the rest."""
+        return PlannerConfig(
+            pso={layer: PSOSettings(**values) for layer, values in self.pso.items()},
+            objective=ObjectiveSettings(**self.objective),
         )
 
     def obstacle(self, name: str) -> Obstacle:
@@ -461,8 +493,6 @@ def _parse_objective(ctx: _Context, raw: Any) -> dict[str, Any]:
             f"must be the name of an energy term (e.g. 'path'), got {obj['energy']!r}",
             field="objective.energy",
         )
-    from taccs.planning.objectives import get_energy  # lazy: the planning layer is not needed to read a file
-
     try:
         get_energy(obj["energy"])
     except ValueError as exc:

@@ -2,7 +2,7 @@
 
 Examples::
 
-    taccs plan configs/case1.yaml --method bilayer --seed 0 --json plan.json --html replay.html
+    taccs plan configs/case1.yaml --seed 0 --json plan.json --html replay.html
     taccs replay plan.json --html replay.html
     taccs show configs/case1.yaml --q 0 30 -40 0 60 0 0 0 0 0 0 0
 
@@ -115,7 +115,12 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plan", help="plan the motion of a case")
     p.add_argument("case", help="case file, e.g. configs/case1.yaml")
-    p.add_argument("--method", choices=("bilayer", "single"), default="bilayer")
+    p.add_argument(
+        "--method",
+        choices=("direct", "bilayer", "single"),
+        default="direct",
+        help="direct (default: the minimum of Eq. 8), bilayer (Algorithm A2) or single (Algorithm A1)",
+    )
     p.add_argument("--seed", type=int, default=0, help="PSO seed (default 0)")
     p.add_argument("--json", type=Path, help="write the plan here (format taccs.plan/1)")
     p.add_argument("--html", type=Path, help="write a self-contained replay HTML here")
@@ -153,13 +158,12 @@ def _wait_for_viewer(url: str) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     from taccs.case import load_case
     from taccs.planning.api import plan as run_plan
-    from taccs.planning.plan import PlannerSettings
 
     case = load_case(args.case)
     progress = None if args.quiet else _Progress()
-    settings = PlannerSettings(polish=not args.no_polish)
+    config = case.planner_config.replace(polish=not args.no_polish)
     try:
-        result = run_plan(case, method=args.method, seed=args.seed, progress=progress, settings=settings)
+        result = run_plan(case, method=args.method, seed=args.seed, progress=progress, config=config)
     finally:
         if progress is not None:
             progress.close()

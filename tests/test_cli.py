@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from taccs.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_PLANNING_FAILED, main
-from taccs.planning.plan import load_plan
+from taccs.planning.result import load_plan
 
 REPO = Path(__file__).resolve().parents[1]
 CASE1 = REPO / "configs" / "case1.yaml"
@@ -87,7 +87,7 @@ def test_replay_and_show_call_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(taccs.viz, "replay", fake_replay, raising=False)
     monkeypatch.setattr(taccs.viz, "show", fake_show, raising=False)
     assert main(["replay", str(plan_path), "--html", str(tmp_path / "r.html")]) == EXIT_OK
-    assert seen["replay"] == ("bilayer", tmp_path / "r.html")
+    assert seen["replay"] == ("direct", tmp_path / "r.html")
     q_deg = ["0", "30", "-40", "0", "60", "0", "0", "0", "0", "0", "0", "0"]
     assert main(["show", str(CASE1), "--q", *q_deg, "--html", str(tmp_path / "s.html")]) == EXIT_OK
     name, q, html = seen["show"]

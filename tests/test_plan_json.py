@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from taccs.planning.plan import FORMAT, Plan, load_plan
+from taccs.planning.result import FORMAT, Plan, load_plan
 
 REPO = Path(__file__).resolve().parents[1]
 CASE1 = REPO / "configs" / "case1.yaml"

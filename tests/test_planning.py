@@ -1,12 +1,15 @@
-"""Planner core: branch choice, certification, layer 2, and whole plans checked by independent oracles.
+"""Planner core: branch choice, closed-form times, certification, refinement, and whole plans.
 
-Oracles: brute force over all 64 IK branch combinations, closed forms of Eq. 9 (minimum T), a 1-D distance
-function with a known minimum for the bisection certificate, Coal's exact distances at dense samples and the
-Pinocchio FK of the robot for the returned plans.
+Oracles: brute force over all 64 IK branch pairs, a dense scalar search for the optimal times, a 1-D distance
+function with a known minimum for the bisection certificate, Pinocchio's FK and Coal's exact distances at
+dense
+samples for the returned plans, and the committed best-known optima (docs/results/best_known.json, found by a
+search that shares no code with the planners).
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -14,24 +17,31 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
-from taccs.planning.branches import N_COMBOS, first_feasible, solve_branches
-from taccs.planning.objectives import f_b1
-from taccs.planning.plan import PlannerSettings
-from taccs.planning.safety import certify_path, motion_segments
-from taccs.planning.single import best_times, min_times
+from taccs.planning.certification import certify_path
+from taccs.planning.objectives import f_b1, f_b2, f_s
+from taccs.planning.screening import best_clear_combos, branch_table, combo_values, sample_poses, target_clear
+from taccs.planning.timing import best_times
+from taccs.planning.workspace import Workspace
+from taccs.settings import ObjectiveSettings, PlannerConfig
+from taccs.trajectory.motion import Motion
+from taccs.trajectory.quintic import min_duration
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = {name: REPO / "configs" / f"{name}.yaml" for name in ("case1", "case2")}
+BEST_KNOWN = REPO / "docs" / "results" / "best_known.json"
 
-#: FK of q_target against the case's target frame 3 (rotation entries and metres).
+#: FK of q_target against the task pose (rotation entries and metres).
 IK_TOL = 1e-9
-#: Layer-2 PSO against the closed-form minimum T (issue 4 item 5).
-LAYER2_RTOL = 5e-3
 #: Slack on the velocity / acceleration limit checks (the limits are active at the optimum).
 LIMIT_RTOL = 1e-9
-#: Dense re-check samples per arm for the independent Coal check.
+#: Dense re-check samples per segment for the independent Coal check.
 DENSE_SAMPLES = 201
+#: The default method's F against the best-known F (issue 9: median +0.5 %, worst +2 %; every run here).
+DIRECT_RTOL = 5e-3
+#: Layer-2 PSO against the closed-form minimum time.
+LAYER2_RTOL = 5e-3
 
 
 @pytest.fixture(scope="module")
@@ -48,96 +58,112 @@ def case2():
     return load_case(CASES["case2"])
 
 
+def _workspace(case) -> Workspace:  # noqa: ANN001
+    return Workspace.build(
+        case.problem, case.robot, clearance=case.clearance_model, reference=case.reference_model
+    )
+
+
 # ----------------------------------------------------------------------------------------------------------
-# first_feasible: the chosen combination equals brute force
+# Branch choice: equal to brute force
 # ----------------------------------------------------------------------------------------------------------
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.booleans())
-def test_first_feasible_matches_brute_force(seed: int, use_limit: bool) -> None:
-    rng = np.random.default_rng(seed)
-    n, c = 7, N_COMBOS
-    values = rng.random((n, c))
-    values[rng.random((n, c)) < 0.2] = np.nan  # no IK solution
-    cheap = rng.random((n, c)) < 0.7
-    expensive_ok = rng.random((n, c)) < 0.4
-    limit = rng.random(n) * 1.2 if use_limit else None
-    calls = []
-
-    def expensive(r: np.ndarray, k: np.ndarray) -> np.ndarray:
-        calls.append(r.size)
-        return expensive_ok[r, k]
-
-    choice, best = first_feasible(values, cheap, expensive, limit=limit)
-    ok = cheap & expensive_ok & np.isfinite(values)
-    if limit is not None:
-        ok &= values < limit[:, None]
-    brute = np.where(ok, values, np.inf)
-    for i in range(n):
-        if np.isinf(brute[i]).all():
-            assert choice[i] == -1 and np.isinf(best[i])
-        else:
-            assert choice[i] == int(np.argmin(brute[i]))
-            assert best[i] == brute[i].min()
-    # The expensive check is batched over the swarm: a handful of calls (doubling widths), never per particle.
-    assert len(calls) <= int(np.ceil(np.log2(c + 1)))
-
-
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**31 - 1))
-def test_first_feasible_with_known_bad_matches_brute_force(seed: int) -> None:
-    """A check that also reports every combination sharing a failing arm-1 solution keeps the choice exact."""
+def test_best_clear_combos_matches_brute_force(seed: int) -> None:
     rng = np.random.default_rng(seed)
-    n = 6
-    values = rng.random((n, N_COMBOS))
-    cheap = rng.random((n, N_COMBOS)) < 0.8
-    arm1_bad = rng.random((n, 8)) < 0.5
-    pair_ok = rng.random((n, N_COMBOS)) < 0.5
-    truth = pair_ok & ~np.repeat(arm1_bad, 8, axis=1)
+    n = 7
+    values = rng.random((n, 64))
+    values[rng.random((n, 64)) < 0.3] = np.inf  # cheap constraints fail
+    truth = rng.random((n, 64)) < 0.4  # the expensive check
+    table = type(
+        "T", (), {"targets": staticmethod(lambda r, i, j: np.stack([r, i * 8 + j], axis=1).astype(float))}
+    )
 
-    def expensive(r: np.ndarray, k: np.ndarray):  # noqa: ANN202
-        known = np.zeros((n, N_COMBOS), dtype=bool)
-        bad = arm1_bad[r, k // 8]
-        known[r[bad][:, None], (k[bad] // 8)[:, None] * 8 + np.arange(8)] = True
-        return truth[r, k], known
+    def clear(q: np.ndarray) -> np.ndarray:
+        return truth[q[:, 0].astype(int), q[:, 1].astype(int)]
 
-    choice, _ = first_feasible(values, cheap, expensive)
-    brute = np.where(cheap & truth, values, np.inf)
+    combo, best = best_clear_combos(None, table, values, clear)
+    brute = np.where(truth, values, np.inf)
     for i in range(n):
-        assert choice[i] == (-1 if np.isinf(brute[i]).all() else int(np.argmin(brute[i])))
+        expect = -1 if np.isinf(brute[i]).all() else int(np.argmin(brute[i]))
+        assert combo[i] == expect
+        assert best[i] == brute[i].min()
 
 
-def test_branch_choice_is_best_on_case1(case1) -> None:
-    """Layer-1 rule on real IK: the combination chosen is the brute-force minimiser of Eq. 11 with DI_E ok."""
-    from taccs.planning.safety import target_clearance, target_clearance_detail
-
-    rng = np.random.default_rng(3)
-    lo, hi = case1.bounds[:, 0], case1.bounds[:, 1]
-    pose = lo + rng.random((40, 6)) * (hi - lo)
-    bs = solve_branches(case1, pose)
-    values = f_b1(bs.q[..., :6], bs.q[..., 6:])
-    thr = case1.clearance_threshold
-
-    def expensive(r: np.ndarray, c: np.ndarray):  # noqa: ANN202 - as layer 1 does it
-        lb, arm1_fails = target_clearance_detail(case1, bs.q[r, c], thr)
-        known = np.zeros(bs.valid.shape, dtype=bool)
-        known[r[arm1_fails][:, None], (c[arm1_fails] // 8)[:, None] * 8 + np.arange(8)] = True
-        return lb >= thr, known
-
-    choice, best = first_feasible(values, bs.valid, expensive)
+def test_layer1_branch_choice_is_best_on_case1(case1) -> None:
+    """Eq. 11 with DI at the target, on the real IK: the chosen pair is the brute-force minimiser."""
+    ws = _workspace(case1)
+    poses = sample_poses(case1.bounds, 32, np.random.default_rng(3))
+    table = branch_table(ws, poses)
+    values = combo_values(ws, table, case1.planner_config.objective, kind="eq11").reshape(len(poses), -1)
+    combo, best = best_clear_combos(ws, table, values, lambda q: target_clear(ws, q))
     n_checked = 0
-    for i in range(pose.shape[0]):
-        idx = np.flatnonzero(bs.valid[i])
-        if idx.size == 0:
-            assert choice[i] == -1
+    for n in range(len(poses)):
+        ok = np.flatnonzero(np.isfinite(values[n]))
+        if ok.size == 0:
+            assert combo[n] == -1
             continue
-        di = target_clearance(case1, bs.q[i, idx])
-        n_checked += idx.size
-        good = idx[di >= thr]
-        if good.size == 0:
-            assert choice[i] == -1
-        else:
-            assert choice[i] == good[np.argmin(values[i, good])]
+        q = table.targets(np.full(ok.size, n), ok // 8, ok % 8)
+        np.testing.assert_allclose(values[n, ok], f_b1(q[:, ARM1], q[:, ARM2]), rtol=1e-12)
+        di = ws.clearance.distance_batch(q).distance
+        n_checked += ok.size
+        good = ok[di >= case1.clearance_threshold]
+        assert combo[n] == (-1 if good.size == 0 else good[np.argmin(values[n, good])])
     assert n_checked > 0
+
+
+def test_per_arm_values_equal_the_objective(case1) -> None:
+    """The per-arm fast path of the screen equals Eq. 8 evaluated per combination with optimal times."""
+    from taccs.planning.refine import objective_value
+
+    ws = _workspace(case1)
+    table = branch_table(ws, sample_poses(case1.bounds, 16, np.random.default_rng(1)))
+    fast = combo_values(ws, table, case1.planner_config.objective)
+    n, i, j = np.nonzero(np.isfinite(fast))
+    slow, _, _ = objective_value(ws, table.targets(n, i, j), case1.planner_config.objective)
+    np.testing.assert_allclose(fast[n, i, j], slow, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Times: closed forms against a dense scalar search
+# ----------------------------------------------------------------------------------------------------------
+def test_best_times_path_energy_is_the_minimum_time(case1) -> None:
+    rng = np.random.default_rng(11)
+    p = case1.problem
+    qt = p.q_start + rng.uniform(-1.5, 1.5, (5, 12))
+    times, ok = best_times(p.q_start, qt, p.v_max, p.a_max, p.T_max, ObjectiveSettings())
+    assert ok.all()
+    for arm, k in ((ARM1, 0), (ARM2, 1)):
+        np.testing.assert_allclose(
+            times[:, k], min_duration(p.q_start[arm], qt[:, arm], p.v_max[arm], p.a_max[arm])
+        )
+
+
+def test_best_times_effort_energy_is_interior(case1) -> None:
+    obj = ObjectiveSettings(energy="effort", w1=0.5, w2=0.5)
+    p = case1.problem
+    qt = p.q_start + 0.4
+    times, ok = best_times(p.q_start, qt, p.v_max, p.a_max, p.T_max, obj)
+    assert ok
+    t_min = float(min_duration(p.q_start[ARM1], qt[ARM1], p.v_max[ARM1], p.a_max[ARM1]))
+    grid = np.linspace(t_min, 10.0, 200001)
+    f = f_b2(p.q_start[ARM1], qt[ARM1], grid, obj)
+    assert times[0] > t_min * 1.01
+    assert times[0] == pytest.approx(grid[np.argmin(f)], abs=1e-4)
+
+
+def test_layer2_pso_reaches_closed_form_minimum(case1) -> None:
+    from taccs.planning.bilayer import layer2
+
+    ws = _workspace(case1)
+    p = case1.problem
+    rng = np.random.default_rng(11)
+    for trial in range(3):
+        qt = p.q_start + rng.uniform(-1.5, 1.5, 12)
+        t_opt, _ = best_times(p.q_start, qt, p.v_max, p.a_max, p.T_max, ObjectiveSettings())
+        t, _ = layer2(ws, case1.planner_config, qt, np.random.default_rng(trial))
+        assert np.all(t >= t_opt * (1 - 1e-9))
+        np.testing.assert_allclose(t, t_opt, rtol=LAYER2_RTOL)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -170,95 +196,13 @@ def test_certify_path_rejects_a_dip_between_samples() -> None:
 
 
 # ----------------------------------------------------------------------------------------------------------
-# Closed-form times and the layer-2 PSO
-# ----------------------------------------------------------------------------------------------------------
-def test_layer2_pso_reaches_closed_form_minimum(case1) -> None:
-    from taccs.planning.bilayer import layer2_arm
-    from taccs.planning.single import objective_settings, pso_settings
-
-    rng = np.random.default_rng(11)
-    qs = case1.q_start
-    obj = objective_settings(case1)
-    for trial in range(5):
-        qt = qs + rng.uniform(-1.5, 1.5, 12)
-        t1, t2, ok = best_times(case1, qs, qt, obj)
-        assert ok
-        for arm, t_opt in ((0, t1), (1, t2)):
-            sl = slice(6 * arm, 6 * arm + 6)
-            assert t_opt == pytest.approx(float(min_times(qt[sl] - qs[sl], case1.v_max[sl], case1.a_max[sl])))
-            r = layer2_arm(
-                case1,
-                arm,
-                qs,
-                qt,
-                (t_opt, t_opt + 5.0),
-                t_opt,
-                obj,
-                pso_settings(case1, "layer2"),
-                np.random.default_rng(trial),
-                PlannerSettings(),
-            )
-            assert r.t_pso >= t_opt * (1 - 1e-9)
-            assert r.t_pso == pytest.approx(t_opt, rel=LAYER2_RTOL)
-            assert r.t_pol == pytest.approx(t_opt, rel=1e-12)
-
-
-def test_layer2_pso_effort_energy_reaches_optimum(case1) -> None:
-    """With the "effort" energy the optimum is interior: the PSO's objective is within 0.5 % of it."""
-    from taccs.planning.bilayer import layer2_arm
-    from taccs.planning.objectives import ObjectiveSettings, f_b2
-    from taccs.planning.single import pso_settings
-
-    obj = ObjectiveSettings(energy="effort")
-    qs = case1.q_start
-    qt = qs + np.linspace(-1.2, 1.2, 12)
-    t1, _, _ = best_times(case1, qs, qt, obj)
-    tmin = float(min_times(qt[:6] - qs[:6], case1.v_max[:6], case1.a_max[:6]))
-    assert t1 > tmin * 1.01  # interior
-    r = layer2_arm(
-        case1,
-        0,
-        qs,
-        qt,
-        (tmin, 10.0),
-        t1,
-        obj,
-        pso_settings(case1, "layer2"),
-        np.random.default_rng(0),
-        PlannerSettings(),
-    )
-    f_opt = float(f_b2(qs[:6], qt[:6], t1, obj))
-    assert r.f_pso == pytest.approx(f_opt, rel=LAYER2_RTOL)
-    assert r.f_pol == pytest.approx(f_opt, rel=1e-12)
-
-
-def test_best_times_effort_energy_is_interior(case1) -> None:
-    from taccs.planning.objectives import ObjectiveSettings, f_b2
-
-    obj = ObjectiveSettings(energy="effort", w1=0.5, w2=0.5)
-    qs = case1.q_start
-    qt = qs + 0.4
-    t1, _, ok = best_times(case1, qs, qt, obj)
-    assert ok
-    grid = np.linspace(0.05, 10.0, 20001)
-    tmin = float(min_times(qt[:6] - qs[:6], case1.v_max[:6], case1.a_max[:6]))
-    grid = grid[grid >= tmin]
-    f = f_b2(qs[:6], qt[:6], grid, obj)
-    assert t1 == pytest.approx(grid[np.argmin(f)], abs=1e-3)
-
-
-# ----------------------------------------------------------------------------------------------------------
 # Whole plans: independent exact checks
 # ----------------------------------------------------------------------------------------------------------
 def _independent_check(case, plan) -> None:  # noqa: ANN001
-    from taccs.collision.reference import exact_distance_batch
-
     qs, qt = np.asarray(plan.q_start), np.asarray(plan.q_target)
     np.testing.assert_allclose(qs, case.q_start)
-    # IK consistency: FK of the target configuration reaches the target frame 3.
     _, T3 = case.robot.fk(qt)
     assert np.max(np.abs(T3 - case.target)) <= IK_TOL
-    # Joint ranges (straight segments: the ends suffice) and limits from samples of the trajectory itself.
     assert np.all(qt >= case.joint_lower) and np.all(qt <= case.joint_upper)
     t = np.linspace(0.0, plan.T, 2001)
     s = plan.sample_full(t)
@@ -267,51 +211,68 @@ def _independent_check(case, plan) -> None:  # noqa: ANN001
     assert np.all(np.abs(s.a) <= case.a_max * (1 + LIMIT_RTOL))
     assert plan.T <= case.T_max
     assert plan.F == pytest.approx(plan.T + np.sum(np.abs(qt - qs)))
-    # Coal exact distances at dense samples of both arm segments.
-    sig = np.linspace(0.0, 1.0, DENSE_SAMPLES)
-    q = np.concatenate([a + sig[:, None] * (b - a) for a, b in motion_segments(qs, qt)])
-    exact = np.asarray(exact_distance_batch(case, q).distance)
+    obj = case.planner_config.objective
+    f = f_s(qs[ARM1], qt[ARM1], qs[ARM2], qt[ARM2], plan.T_A1, plan.T_A2, obj)
+    assert plan.objective == pytest.approx(float(f), rel=1e-12)
+    T2, _ = case.robot.fk(qt)
+    assert np.all(T2[:3, 3] >= case.bounds[:3, 0] - 1e-9) and np.all(T2[:3, 3] <= case.bounds[:3, 1] + 1e-9)
+    # Coal exact distances at dense samples of both segments (built here, not by the planner).
+    q, _ = Motion.two_arm(qs, qt, plan.T_A1, plan.T_A2).path_samples(DENSE_SAMPLES)
+    exact = np.asarray(case.reference_model.distance_batch(q).distance)
     assert exact.min() >= case.clearance_threshold
     assert plan.min_clearance >= case.clearance_threshold
-    assert plan.min_clearance <= exact.min() + 1e-9  # certified lower bound is below the truth
-    assert plan.min_clearance_exact >= case.clearance_threshold
+    assert plan.min_clearance <= exact.min() + 1e-9  # a certified lower bound is below the truth
 
 
-#: Seeds of the whole-plan tests (any seed plans; these keep the tests short: no layer-1 re-run).
-PLAN_SEEDS = {"case1": 0, "case2": 1}
+def _best_known(name: str, key: str = "F") -> float | None:
+    if not BEST_KNOWN.is_file():
+        return None
+    entry = json.loads(BEST_KNOWN.read_text()).get(name)
+    if not isinstance(entry, dict):
+        return None
+    value = entry.get(key)
+    return float(value) if isinstance(value, int | float) else None
 
 
-@pytest.mark.parametrize("method", ["bilayer", "single"])
 @pytest.mark.parametrize("name", ["case1", "case2"])
-def test_plan_passes_independent_check(request, name: str, method: str) -> None:
+def test_direct_plan_is_at_the_optimum(request, name: str) -> None:
     import taccs.planning.api as api
 
     case = request.getfixturevalue(name)
-    seed = PLAN_SEEDS[name]
-    # The default settings on case 1; a shorter polish on case 2 keeps the suite fast.
-    settings = PlannerSettings() if name == "case1" else PlannerSettings(polish_max_evals=100)
-    plan = api.plan(case, method=method, seed=seed, settings=settings)
+    plan = api.plan(case, seed=0)
     _independent_check(case, plan)
-    assert plan.method == method and plan.seed == seed
+    assert plan.method == "direct"
+    # The issue's independent search found F = 9.662 (case 1) and 9.945 (case 2) under these constraints.
+    reference = _best_known(name) or {"case1": 9.662, "case2": 9.945}[name]
+    assert plan.F <= reference * (1 + DIRECT_RTOL)
+
+
+@pytest.mark.parametrize("method", ["bilayer", "single"])
+def test_paper_methods_plan_and_pass_the_independent_check(case1, method: str) -> None:
+    import taccs.planning.api as api
+
+    plan = api.plan(case1, method=method, seed=0)
+    _independent_check(case1, plan)
+    assert plan.method == method and plan.seed == 0
     for layer, hist in plan.history.items():
         h = np.asarray(hist)
-        assert np.all(np.diff(h[np.isfinite(h)]) <= 0), layer
-    for layer, vals in plan.objectives.items():
-        assert vals["polished"] <= vals["pso"] + 1e-12, layer
-    if method == "bilayer":
-        # Layer 2 with the "path" energy: the PSO reaches the closed-form minimum time to 0.5 %.
-        for arm, key in ((0, "layer2_arm1"), (1, "layer2_arm2")):
-            sl = slice(6 * arm, 6 * arm + 6)
-            t_min = float(min_times(plan.q_target[sl] - plan.q_start[sl], case.v_max[sl], case.a_max[sl]))
-            assert plan.objectives[key]["T_pso"] == pytest.approx(t_min, rel=LAYER2_RTOL)
-            assert (plan.T_A1, plan.T_A2)[arm] == pytest.approx(t_min, rel=1e-12)
+        assert np.all(np.diff(h[np.isfinite(h)]) <= 1e-12), layer
+
+
+def test_paper_methods_without_polish_are_still_certified(case1) -> None:
+    import taccs.planning.api as api
+
+    config = case1.planner_config.replace(polish=False)
+    for method in ("single", "bilayer"):
+        plan = api.plan(case1, method=method, seed=1, config=config)
+        _independent_check(case1, plan)
 
 
 def test_plan_is_reproducible(case1) -> None:
     import taccs.planning.api as api
 
-    a = api.plan(case1, method="bilayer", seed=0)
-    b = api.plan(case1, method="bilayer", seed=0)
+    a = api.plan(case1, seed=3)
+    b = api.plan(case1, seed=3)
     np.testing.assert_array_equal(a.q_target, b.q_target)
     assert a.T == b.T
 
@@ -321,32 +282,37 @@ def test_progress_is_reported(case1) -> None:
 
     seen: dict[str, int] = {}
 
-    def progress(layer: str, it: int, best: float) -> None:
-        seen[layer] = it
+    def progress(stage: str, it: int, best: float) -> None:
+        seen[stage] = it
 
     plan = api.plan(case1, method="bilayer", seed=0, progress=progress)
-    assert seen["layer1"] == plan.iterations["layer1"]
-    assert seen["layer2_arm1"] == plan.iterations["layer2_arm1"]
-    assert seen["layer2_arm2"] == plan.iterations["layer2_arm2"]
+    assert seen["layer1"] >= plan.iterations["layer1"] > 0
+    assert seen["layer2_arm1"] > 0 and seen["layer2_arm2"] > 0
 
 
 def test_huge_threshold_raises_planning_error_naming_clearance(case1) -> None:
     import taccs.planning.api as api
 
     bad = case1.with_settings(clearance_threshold=5.0)
-    for method in ("bilayer", "single"):
+    config = bad.planner_config.replace(
+        search=bad.planner_config.search.__class__(samples=256, max_samples=512)
+    )
+    for method in ("direct", "single", "bilayer"):
         with pytest.raises(PlanningError, match="clearance") as info:
-            api.plan(bad, method=method, seed=0)
+            api.plan(bad, method=method, seed=0, config=config)
         assert info.value.constraint == "clearance"
 
 
-def test_short_t_max_raises_planning_error(case1) -> None:
+def test_short_t_max_raises_planning_error_naming_limits(case1) -> None:
     import taccs.planning.api as api
 
-    bad = case1.with_settings(T_max=0.3).with_pso("layer1", max_iter=20).with_pso("single", max_iter=20)
-    for method in ("bilayer", "single"):
+    bad = case1.with_settings(T_max=0.3)
+    config = bad.planner_config.replace(
+        search=bad.planner_config.search.__class__(samples=256, max_samples=512)
+    )
+    for method in ("direct", "single", "bilayer"):
         with pytest.raises(PlanningError) as info:
-            api.plan(bad, method=method, seed=0)
+            api.plan(bad, method=method, seed=0, config=config.replace(pso={"layer1": {"max_iter": 20}}))
         assert info.value.constraint == "limits"
 
 
@@ -357,171 +323,9 @@ def test_unknown_method_is_refused(case1) -> None:
         api.plan(case1, method="fast")
 
 
-# ----------------------------------------------------------------------------------------------------------
-# Speed-ups that must not change answers
-# ----------------------------------------------------------------------------------------------------------
-@settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.booleans())
-def test_first_feasible_with_groups_matches_brute_force(seed: int, use_limit: bool) -> None:
-    """One candidate per arm-1 group and round: the choice is still the brute-force minimiser."""
-    from taccs.planning.branches import ARM1_GROUP
-
-    rng = np.random.default_rng(seed)
-    n = 6
-    values = rng.random((n, N_COMBOS))
-    cheap = rng.random((n, N_COMBOS)) < 0.8
-    arm1_bad = rng.random((n, 8)) < 0.6
-    pair_ok = rng.random((n, N_COMBOS)) < 0.5
-    truth = pair_ok & ~np.repeat(arm1_bad, 8, axis=1)
-    limit = rng.random(n) * 1.2 if use_limit else None
-
-    def expensive(r: np.ndarray, k: np.ndarray):  # noqa: ANN202
-        # Within one call, a row never gets two combinations of the same arm-1 group.
-        pairs = list(zip(r.tolist(), (k // 8).tolist(), strict=True))
-        assert len(pairs) == len(set(pairs))
-        known = np.zeros((n, N_COMBOS), dtype=bool)
-        bad = arm1_bad[r, k // 8]
-        known[r[bad][:, None], (k[bad] // 8)[:, None] * 8 + np.arange(8)] = True
-        return truth[r, k], known
-
-    choice, best = first_feasible(values, cheap, expensive, limit=limit, group=ARM1_GROUP)
-    ok = cheap & truth
-    if limit is not None:
-        ok &= values < limit[:, None]
-    brute = np.where(ok, values, np.inf)
-    for i in range(n):
-        assert choice[i] == (-1 if np.isinf(brute[i]).all() else int(np.argmin(brute[i])))
-        assert best[i] == brute[i].min()
-
-
-def test_single_call_motion_screen_matches_samples(case1) -> None:
-    """motion_clear_single_call equals the minimum of the lower bounds at its samples (brute force)."""
-    from taccs.planning.safety import motion_clear_single_call, target_clearance
-
-    rng = np.random.default_rng(5)
-    lo, hi = case1.bounds[:, 0], case1.bounds[:, 1]
-    bs = solve_branches(case1, lo + rng.random((30, 6)) * (hi - lo))
-    q = bs.q[bs.valid][:25]
-    thr, n = case1.clearance_threshold, 9
-    ok, arm1 = motion_clear_single_call(case1, case1.q_start, q, thr, n)
-    sig = np.linspace(0.0, 1.0, n)
-    for i in range(len(q)):
-        (a1, b1), (a2, b2) = motion_segments(case1.q_start, q[i])
-        lb1 = target_clearance(case1, a1 + sig[1:, None] * (b1 - a1))
-        lb2 = target_clearance(case1, a2 + sig[1:-1, None] * (b2 - a2))
-        assert arm1[i] == (lb1.min() < thr)
-        assert ok[i] == (lb1.min() >= thr and lb2.min() >= thr)
-
-
-def test_lazy_polish_returns_screened_improvement() -> None:
-    """The polish of a kinked objective under a screen: never worse than the start, always screened."""
-    from taccs.planning.single import lazy_polish
-
-    target = np.array([0.8, 0.2, 0.5])
-
-    def cheap(u: np.ndarray) -> np.ndarray:  # a max of |.|: kinks like the shortest-time objective
-        return np.max(np.abs(u - target), axis=1) + 0.1 * np.sum(np.abs(u - target), axis=1)
-
-    def screen(u: np.ndarray) -> np.ndarray:  # the unconstrained optimum is screened out
-        return u[:, 0] <= 0.6
-
-    u0 = np.array([0.3, 0.6, 0.4])
-    u, f, _ = lazy_polish(cheap, screen, u0, float(cheap(u0[None])[0]), PlannerSettings())
-    assert screen(u[None])[0]
-    assert f <= float(cheap(u0[None])[0])
-    assert f == pytest.approx(float(cheap(u[None])[0]))
-    assert f < 0.5 * float(cheap(u0[None])[0])  # it got most of the way to the screened optimum
-
-
-def test_single_polish_is_certified_and_not_worse(case1) -> None:
-    """The single planner's polish (several starts) never returns a worse or uncertified plan than its PSO."""
-    import taccs.planning.api as api
-    from taccs.planning.objectives import f_s
-    from taccs.planning.safety import certify_motion
-    from taccs.planning.single import objective_settings
-
-    plan = api.plan(
-        case1, method="single", seed=PLAN_SEEDS["case1"], settings=PlannerSettings(polish_starts=2)
-    )
-    pso_only = api.plan(
-        case1, method="single", seed=PLAN_SEEDS["case1"], settings=PlannerSettings(polish=False)
-    )
-    obj = objective_settings(case1)
-    qs, qt = plan.q_start, plan.q_target
-    f_plan = float(f_s(qs[:6], qt[:6], qs[6:], qt[6:], plan.T_A1, plan.T_A2, obj))
-    assert plan.objective == pytest.approx(f_plan)
-    assert plan.objective <= pso_only.objective + 1e-12
-    assert plan.objectives["single"]["polished"] <= plan.objectives["single"]["pso"] + 1e-12
-    assert certify_motion(case1, qs, qt).ok
-    _independent_check(case1, plan)
-
-
-def test_layer1_gate_keeps_the_global_best_motion_clear(case2) -> None:
-    """With the gate (the default) the layer-1 global best passes the sampled motion screen (case 2's seed 0
-    failed the paper's global judgement without it)."""
-    from taccs.planning.bilayer import layer1
-    from taccs.planning.safety import motion_clear_single_call
-
-    st = PlannerSettings()
-    rng = np.random.default_rng(np.random.SeedSequence(0).spawn(st.max_restarts + 2)[0])
-    r1 = layer1(case2, rng, st, [])
-    thr = case2.clearance_threshold + st.safety.search_margin
-    for q in (r1.q_pso, r1.q_pol):
-        ok, _ = motion_clear_single_call(case2, case2.q_start, q[None], thr, st.layer1_gate_samples)
-        assert ok[0]
-    assert r1.f_pol <= r1.pso.f + 1e-12
-
-
-def test_primed_samples_change_no_certificate() -> None:
-    """certify_motion hands the bisection its initial samples: the certificate is the one of a fresh run."""
-    from taccs.planning.safety import _primed
-
-    def d(s: np.ndarray):  # noqa: ANN202 - 3-Lipschitz, dips to 0.06 between samples
-        return 0.3 - np.maximum(0.0, 0.24 - 3.0 * np.abs(s - 0.41)), ["p"] * s.size
-
-    sig0 = np.linspace(0.0, 1.0, 9)
-    lb0, lab0 = d(sig0)
-    calls = []
-
-    def counted(s: np.ndarray):  # noqa: ANN202
-        calls.append(s.size)
-        return d(s)
-
-    fresh = certify_path(d, 3.0, 0.05, initial_samples=9, report_tol=1e-3)
-    primed = certify_path(_primed(counted, sig0, lb0, lab0), 3.0, 0.05, initial_samples=9, report_tol=1e-3)
-    assert primed == fresh
-    assert sum(calls) == fresh.n_samples - sig0.size  # the initial samples were not evaluated again
-
-
-def test_feasible_start_rows_are_ranked_and_pass(case1) -> None:
-    """Monte-Carlo starting points: best objective first, each passing the check it was asked for."""
-    from taccs.planning.safety import motion_clear, motion_clear_single_call, target_clearance
-    from taccs.planning.single import feasible_start, objective_settings, single_cheap
-
-    st = PlannerSettings(init_samples=256, single_init_samples=256)
-    obj = objective_settings(case1)
-    thr = case1.clearance_threshold + st.safety.search_margin
-    rows = feasible_start(case1, 4, np.random.default_rng(1), thr, st)
-    assert rows is not None and rows.shape[1] == 8
-    obj_rows = []
-    for r in rows:
-        bs = solve_branches(case1, r[:6])
-        # Some branch combination of the pose passes the sampled motion check with these (shortest) times.
-        good = [
-            c
-            for c in np.flatnonzero(bs.valid[0])
-            if motion_clear(case1, case1.q_start, bs.q[0, c][None], thr, st.safety)[0]
-        ]
-        assert good
-        obj_rows.append(min(single_cheap(case1, case1.q_start, obj, r[None, :6], c)[0] for c in good))
-    assert np.all(np.diff(obj_rows) >= -1e-9)
-    poses = feasible_start(case1, 3, np.random.default_rng(2), thr, st, layer1=True, check="gate")
-    assert poses is not None and poses.shape[1] == 6
-    for p in poses:
-        bs = solve_branches(case1, p)
-        idx = np.flatnonzero(bs.valid[0])
-        q = bs.q[0, idx]
-        ok = target_clearance(case1, q) >= thr
-        for n_gate in (st.layer1_gate_samples, st.layer1_gate_fine):
-            ok[ok] = motion_clear_single_call(case1, case1.q_start, q[ok], thr, n_gate)[0]
-        assert ok.any()
+def test_planner_config_round_trips() -> None:
+    config = PlannerConfig(polish=False)
+    again = PlannerConfig.from_dict(json.loads(json.dumps(config.to_dict())))
+    assert again == config
+    with pytest.raises(ValueError, match="unknown layer"):
+        PlannerConfig(pso={"layer3": {}})

@@ -22,7 +22,8 @@ from taccs.planning.objectives import (
     table4_metrics,
 )
 from taccs.planning.pso import PAPER_LAYER1, PAPER_LAYER2, PAPER_SINGLE, PSOSettings, pso_minimize
-from taccs.trajectory.quintic import Motion, min_duration, quintic_velocity, within_limits
+from taccs.trajectory.motion import Motion
+from taccs.trajectory.quintic import min_duration, quintic_velocity, within_limits
 
 OPT_TOL = 1e-3  # distance of the PSO optimum to the known one
 LAYER2_REL = 0.005  # the brief: the layer-2 PSO reaches T_min to 0.5 %
@@ -317,7 +318,7 @@ def test_table4_f_and_metrics():
     assert table4_f(4.67, 9.82) == pytest.approx(14.49)
     assert table4_f(4.21, 11.37) == pytest.approx(15.58)
     rng = np.random.default_rng(9)
-    m = Motion(*(rng.uniform(-2, 2, 6) for _ in range(4)), 2.0, 3.0)
+    m = Motion.two_arm(rng.uniform(-2, 2, 12), rng.uniform(-2, 2, 12), 2.0, 3.0)
     met = table4_metrics(m)
     assert met.total_time == 5.0 and met.f == pytest.approx(5.0 + met.path)
     dense = m.sample(np.linspace(0.0, 5.0, 200_001))

@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from taccs.planning.report import (
+from taccs.results.figures import plot_clearance, plot_iteration_curves, plot_joint_curves, plot_point_clouds
+from taccs.results.tables import (
     PAPER_TABLE3,
     PAPER_TABLE4,
     TABLE3_COLUMNS,
@@ -20,10 +21,6 @@ from taccs.planning.report import (
     RunRecord,
     gap_to_best,
     markdown_table,
-    plot_clearance,
-    plot_iteration_curves,
-    plot_joint_curves,
-    plot_point_clouds,
     population_stats,
     record_from_plan,
     reduction,

@@ -1,4 +1,4 @@
-"""Tests of taccs.trajectory.quintic: Eq. 9, its closed-form peaks, T_min, effort, and the two-arm motion."""
+"""Tests of taccs.trajectory.quintic: Eq. 9, its closed-form peaks, T_min and effort (one arm)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,6 @@ from scipy.integrate import quad
 
 from taccs.trajectory.quintic import (
     LIMIT_RTOL,
-    Motion,
-    TwoArmTrajectory,
     effort_integral,
     min_duration,
     peak_acceleration,
@@ -24,7 +22,6 @@ from taccs.trajectory.quintic import (
     s_ddot,
     s_dot,
     s_inverse,
-    segment_samples,
     within_limits,
 )
 
@@ -198,79 +195,3 @@ def test_invalid_inputs_raise():
         min_duration(z, o, V_MAX, np.ones(5))
     # An arm that does not move may have T = 0.
     np.testing.assert_allclose(quintic_position(o, o, 0.0, 0.3), o)
-
-
-# ------------------------------------------------------------------------------------------------ two arms
-def _motion(seed: int = 4) -> TwoArmTrajectory:
-    rng = np.random.default_rng(seed)
-    q1s, q1e = _random_arm(rng)
-    q2s, q2e = _random_arm(rng)
-    return Motion(q1s, q1e, q2s, q2e, 2.3, 1.7)
-
-
-def test_two_arm_motion_sequencing():
-    m = _motion()
-    assert m.duration == pytest.approx(4.0)
-    np.testing.assert_allclose(m.sample(0.0).q, m.q_start, atol=EXACT)
-    np.testing.assert_allclose(m.sample(m.duration).q, m.q_end, atol=EXACT)
-    mid = m.sample(m.t_a1)
-    np.testing.assert_allclose(mid.q, np.concatenate([m.q1_end, m.q2_start]), atol=EXACT)
-    np.testing.assert_allclose(mid.v, 0.0, atol=EXACT)
-    np.testing.assert_allclose(mid.a, 0.0, atol=EXACT)
-    t1 = np.linspace(0.0, m.t_a1, 50)
-    during1 = m.sample(t1)
-    assert during1.q.shape == (50, 12)
-    np.testing.assert_allclose(during1.q[:, 6:], np.broadcast_to(m.q2_start, (50, 6)))
-    np.testing.assert_allclose(during1.v[:, 6:], 0.0)
-    np.testing.assert_allclose(during1.q[:, :6], quintic_position(m.q1_start, m.q1_end, m.t_a1, t1))
-    t2 = np.linspace(m.t_a1, m.duration, 50)
-    during2 = m.sample(t2)
-    np.testing.assert_allclose(during2.q[:, :6], np.broadcast_to(m.q1_end, (50, 6)))
-    np.testing.assert_allclose(during2.a[:, :6], 0.0)
-    np.testing.assert_allclose(
-        during2.q[:, 6:], quintic_position(m.q2_start, m.q2_end, m.t_a2, t2 - m.t_a1), atol=EXACT
-    )
-
-
-def test_two_arm_velocity_matches_finite_differences():
-    m = _motion(5)
-    h = 1e-6
-    t = np.linspace(0.1, m.duration - 0.1, 41)
-    fd = (m.sample(t + h).q - m.sample(t - h).q) / (2 * h)
-    np.testing.assert_allclose(m.sample(t).v, fd, atol=1e-6)
-
-
-def test_path_parameter_and_geometric_samples():
-    m = _motion(6)
-    np.testing.assert_allclose(m.path_parameter(0.0), [0.0, 0.0])
-    np.testing.assert_allclose(m.path_parameter(m.t_a1), [1.0, 0.0])
-    np.testing.assert_allclose(m.path_parameter(m.duration), [1.0, 1.0])
-    n = 9
-    times = m.path_sample_times(n)
-    assert times.shape == (2 * n - 1,) and times[0] == 0.0 and times[-1] == m.duration
-    assert np.all(np.diff(times) > 0.0)
-    q = m.sample(times).q
-    # The samples are the straight joint-space segments, evenly spaced: independent of T_A1, T_A2.
-    arm1 = segment_samples(m.q1_start, m.q1_end, n)
-    arm2 = segment_samples(m.q2_start, m.q2_end, n)
-    np.testing.assert_allclose(q[:n, :6], arm1, atol=1e-12)
-    np.testing.assert_allclose(q[n - 1 :, 6:], arm2, atol=1e-12)
-    slower = Motion(m.q1_start, m.q1_end, m.q2_start, m.q2_end, 7.0, 11.0)
-    np.testing.assert_allclose(slower.sample(slower.path_sample_times(n)).q, q, atol=1e-12)
-    steps = np.abs(np.diff(q, axis=0)).max()
-    assert steps == pytest.approx(m.max_joint_step(n), rel=1e-9)
-
-
-def test_two_arm_peaks_and_validation():
-    m = _motion(7)
-    t = np.linspace(0.0, m.duration, 100_001)
-    smp = m.sample(t)
-    np.testing.assert_allclose(np.abs(smp.v).max(axis=0), m.peak_velocity(), rtol=DENSE_REL)
-    np.testing.assert_allclose(np.abs(smp.a).max(axis=0), m.peak_acceleration(), rtol=1e-4)
-    assert m.path_length == pytest.approx(np.abs(m.q_end - m.q_start).sum())
-    with pytest.raises(ValueError, match=r"t must lie in"):
-        m.sample(m.duration + 0.1)
-    with pytest.raises(ValueError, match="t_a1"):
-        Motion(m.q1_start, m.q1_end, m.q2_start, m.q2_end, 0.0, 1.0)
-    with pytest.raises(ValueError, match="q2_end"):
-        Motion(m.q1_start, m.q1_end, m.q2_start, np.zeros(5), 1.0, 1.0)

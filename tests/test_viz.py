@@ -89,13 +89,17 @@ def _commands(html: str) -> list[dict]:
 # Plan reading and the motion
 # ---------------------------------------------------------------------------------------------------------
 def test_plan_motion_matches_trajectory_module():
-    from taccs.trajectory.quintic import TwoArmTrajectory
+    from taccs.trajectory.quintic import quintic_position
     from taccs.viz.playback import plan_motion, read_plan
 
     plan = read_plan(fixture_plan())
     t, q = plan_motion(plan, fps=20.0)
     qs, qt = plan["q_start"], plan["q_target"]
-    oracle = TwoArmTrajectory(qs[:6], qt[:6], qs[6:], qt[6:], plan["T_A1"], plan["T_A2"]).sample(t).q
+    # Eq. 9 per arm, sequenced by hand: arm 1 over [0, T_A1], then arm 2.
+    t1 = plan["T_A1"]
+    oracle = np.hstack(
+        [quintic_position(qs[:6], qt[:6], t1, t), quintic_position(qs[6:], qt[6:], plan["T_A2"], t - t1)]
+    )
     np.testing.assert_allclose(q, oracle, atol=Q_TOL)
     assert t[0] == 0.0 and t[-1] == pytest.approx(2.5) and np.any(t == plan["T_A1"])
     np.testing.assert_allclose(q[0], qs, atol=Q_TOL)

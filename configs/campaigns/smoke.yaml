@@ -13,4 +13,4 @@ overrides:
   pso.layer2.max_iter: 8
   pso.layer1.patience: 3
   pso.layer2.patience: 3
-  planner.polish: false      # a field of taccs.planning.plan.PlannerSettings
+  planner.polish: false      # a field of taccs.settings.PlannerConfig

@@ -20,7 +20,7 @@ A run that raises is recorded with the exception's type, message, ``constraint``
 :class:`~taccs.errors.PlanningError`) and traceback; the campaign goes on.
 
 The run function is injectable (``run_fn``): ``run_fn(case, method, seed, **planner_kwargs)`` returns a
-:class:`taccs.planning.plan.Plan` (or anything with ``to_dict()``, or a JSON mapping shaped like one). The
+:class:`taccs.planning.result.Plan` (or anything with ``to_dict()``, or a JSON mapping shaped like one). The
 default, :func:`default_run`, calls ``taccs.planning.api.plan``. It must be picklable (a module-level
 function) for the process pool.
 """
@@ -220,17 +220,17 @@ class CampaignRecord:
         return float(self.plan["F"]) if self.ok else math.nan
 
     def load_plan(self) -> Any:
-        """The :class:`taccs.planning.plan.Plan` (``Plan.from_json`` of ``plan.json``)."""
+        """The :class:`taccs.planning.result.Plan` (``Plan.from_json`` of ``plan.json``)."""
         if not self.ok:
             raise ValueError(f"run {self.key} ({self.case} {self.method} seed {self.seed}) failed: no plan")
-        from taccs.planning.plan import Plan
+        from taccs.planning.result import Plan
 
         return Plan.from_json(self.run_dir / "plan.json")
 
     def to_run_record(self) -> Any:
-        """A :class:`taccs.planning.report.RunRecord` (for Tables 3 and 4)."""
-        from taccs.planning.plan import Plan
-        from taccs.planning.report import record_from_plan
+        """A :class:`taccs.results.tables.RunRecord` (for Tables 3 and 4)."""
+        from taccs.planning.result import Plan
+        from taccs.results.tables import record_from_plan
 
         if not self.ok:
             raise ValueError(f"run {self.key} ({self.case} {self.method} seed {self.seed}) failed: no record")

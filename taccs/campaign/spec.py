@@ -83,7 +83,7 @@ __all__ = [
 ]
 
 #: Method names a spec may list (those of ``taccs.planning.api.plan``).
-METHODS = ("bilayer", "single")
+METHODS = ("direct", "bilayer", "single")
 
 #: Short names accepted in a spec -> canonical key.
 ALIASES: dict[str, str] = {

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from taccs.campaign.store import atomic_write_text
-from taccs.planning.report import gap_to_best, population_stats
+from taccs.results.tables import gap_to_best, population_stats
 
 __all__ = [
     "FAILURE_COLUMNS",

@@ -49,27 +49,36 @@ RunFunction = Callable[..., Any]
 
 
 def default_run(case: Any, method: str, seed: int, **planner_settings: Any) -> Any:
-    """The default run function: ``taccs.planning.api.plan(case, method=..., seed=..., settings=...)``.
+    """The default run function: ``taccs.planning.api.plan(case, method=..., seed=..., config=...)``.
 
     Args:
         case: the :class:`taccs.case.Case` (robot loaded).
-        method: ``"bilayer"`` or ``"single"``.
+        method: a name of ``taccs.planning.api.METHODS`` (``"direct"``, ``"bilayer"``, ``"single"``).
         seed: the planner's seed.
-        planner_settings: fields of :class:`~taccs.planning.plan.PlannerSettings` (the ``planner.<name>``
-            overrides of a spec, e.g. ``polish: false``; ``safety`` a mapping of SafetySettings fields).
+        planner_settings: fields of :class:`~taccs.settings.PlannerConfig` (the ``planner.<name>`` overrides
+            of a spec, e.g. ``polish: false``; a nested settings object such as ``search`` as a mapping of
+            its fields, e.g. ``search: {samples: 8192}``).
     """
-    from taccs.planning.api import PlannerSettings, plan  # lazy: a worker imports the planner when it runs
+    from taccs.planning.api import plan  # lazy: a worker imports the planner when it runs
 
-    settings = PlannerSettings.from_dict(planner_settings) if planner_settings else None
-    return plan(case, method=method, seed=seed, settings=settings)
+    config = case.planner_config
+    if planner_settings:
+        changes = {}
+        for name, value in planner_settings.items():
+            current = getattr(config, name)
+            if dataclasses.is_dataclass(current) and isinstance(value, dict):
+                value = dataclasses.replace(current, **value)
+            changes[name] = value
+        config = config.replace(**changes)
+    return plan(case, method=method, seed=seed, config=config)
 
 
 def accepted_kwargs(run_fn: RunFunction) -> set[str] | None:
     """Keyword arguments ``run_fn`` takes beyond (case, method, seed); None if it takes any."""
     if run_fn is default_run:
-        from taccs.planning.plan import PlannerSettings
+        from taccs.settings import PlannerConfig
 
-        return {f.name for f in dataclasses.fields(PlannerSettings)}
+        return {f.name for f in dataclasses.fields(PlannerConfig)}
     try:
         params = inspect.signature(run_fn).parameters
     except (TypeError, ValueError):  # no signature to read: the run will report a bad argument

@@ -1,54 +1,102 @@
-"""Public planning API: ``taccs.plan(case, method="bilayer" | "single", seed=..., progress=...)``."""
+"""Public planning API: ``taccs.plan(case, method=..., seed=...)``.
+
+``method`` names one of :data:`METHODS`:
+
+* ``"direct"`` (the default): the minimum of Eq. 8 (Table 4's F with the default weights) by a branch-aware
+  screen, joint-space refinements and certification (:mod:`taccs.planning.direct`);
+* ``"bilayer"``: Algorithm A2, Eq. 14 (layer 1 minimises Eq. 11, layer 2 the times;
+:mod:`~taccs.planning.bilayer`);
+* ``"single"``: Algorithm A1, Eq. 10 (one PSO over the pose and both times; :mod:`~taccs.planning.single`).
+"""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+from threadpoolctl import threadpool_limits
 
 from taccs.planning.bilayer import plan_bilayer
-from taccs.planning.plan import Plan, PlannerSettings, load_plan
+from taccs.planning.direct import plan_direct
+from taccs.planning.finalize import finalize
+from taccs.planning.result import Plan, load_plan
 from taccs.planning.single import plan_single
+from taccs.planning.workspace import Workspace
+from taccs.settings import PlannerConfig
 
-__all__ = ["METHODS", "Plan", "PlannerSettings", "load_plan", "plan"]
+__all__ = ["DEFAULT_METHOD", "METHODS", "Plan", "PlannerConfig", "load_plan", "plan", "plan_problem"]
 
-#: Planner methods: Algorithm A2 (Eq. 14) and Algorithm A1 (Eq. 10).
-METHODS = ("bilayer", "single")
+#: Planner methods by name.
+METHODS = {"direct": plan_direct, "bilayer": plan_bilayer, "single": plan_single}
+#: What :func:`plan` uses when no method is named.
+DEFAULT_METHOD = "direct"
 
-_CASES: dict[tuple[str, float], object] = {}
+Progress = Callable[[str, int, float], None]
 
 
-def _load(case):  # noqa: ANN001, ANN202
-    """A Case from a Case or a path; loaded cases are cached per file (and modification time)."""
-    if not isinstance(case, str | Path):
-        if getattr(case, "robot", None) is None:
-            raise ValueError(f"case {getattr(case, 'name', case)!r} has no robot loaded (load_robot=False?)")
-        return case
-    from taccs.case import load_case
+def _check_seed(seed: Any) -> None:
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0):
+        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
 
-    p = Path(case).resolve()
-    key = (str(p), p.stat().st_mtime if p.is_file() else 0.0)
-    if key not in _CASES:
-        _CASES[key] = load_case(p)
-    return _CASES[key]
+
+def plan_problem(
+    workspace: Workspace,
+    config: PlannerConfig,
+    method: str = DEFAULT_METHOD,
+    seed: int | None = None,
+    progress: Progress | None = None,
+    case_path: str | Path | None = None,
+) -> Plan:
+    """Plan on an explicit workspace (problem, robot, collision models) with an explicit configuration.
+
+    Args:
+        workspace: :meth:`Workspace.build(problem, robot) <taccs.planning.workspace.Workspace.build>`.
+        config: the planner configuration.
+        method: a name of :data:`METHODS`.
+        seed: seed of every random choice (None: fresh entropy).
+        progress: optional ``progress(stage, iteration, best_value)`` callback.
+        case_path: the case file, recorded in the plan.
+
+    Returns:
+        A :class:`Plan` meeting every constraint, certified collision-free over the whole motion.
+
+    Raises:
+        ValueError: an unknown method or a bad seed.
+        PlanningError: no motion meets the constraints (``.constraint`` names the one that failed).
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown planning method {method!r}; known: {', '.join(METHODS)}")
+    _check_seed(seed)
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    # BLAS threads spin on the small matrix products of the searches and cost more than they give.
+    with threadpool_limits(limits=1, user_api="blas"):
+        solution = METHODS[method](workspace, config, rng, progress)
+        return finalize(
+            workspace, solution, method=method, seed=seed, config=config, t0=t0, case_path=case_path
+        )
 
 
 def plan(
-    case,  # noqa: ANN001 - taccs.case.Case | str | Path
-    method: str = "bilayer",
+    case: Any,
+    method: str = DEFAULT_METHOD,
     seed: int | None = None,
-    progress: Callable[[str, int, float], None] | None = None,
-    settings: PlannerSettings | None = None,
+    progress: Progress | None = None,
+    config: PlannerConfig | None = None,
 ) -> Plan:
     """Plan a collision-free, time- and energy-minimal TACCS motion from the case's start to its target.
 
     Args:
-        case: a :class:`taccs.case.Case` or the path of a case file (e.g. ``"configs/case1.yaml"``).
-        method: ``"bilayer"`` (Algorithm A2, Eq. 14; the paper's faster method) or ``"single"`` (Algorithm A1,
-            Eq. 10).
+        case: a :class:`taccs.case.Case` (from :func:`taccs.load_case`) or the path of a case file.
+        method: ``"direct"`` (default: the minimum of Eq. 8), ``"bilayer"`` (Algorithm A2) or ``"single"``
+            (Algorithm A1).
         seed: seed of every random choice (None: fresh entropy, not reproducible).
-        progress: optional callback ``progress(layer, iteration, best_value)`` after every PSO iteration;
-            layer is ``"single"``, ``"layer1"``, ``"layer2_arm1"`` or ``"layer2_arm2"``.
-        settings: planner settings (polish, pruning, restarts, certification); defaults if None.
+        progress: optional callback ``progress(stage, iteration, best_value)``.
+        config: planner configuration; the case's (its PSO layers and objective, defaults for the rest) if
+        None.
 
     Returns:
         A :class:`Plan` meeting every constraint, with a clearance certified over the whole motion and
@@ -60,8 +108,16 @@ def plan(
     """
     if method not in METHODS:
         raise ValueError(f"unknown planning method {method!r}; known: {', '.join(METHODS)}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
-    c = _load(case)
-    runner = plan_bilayer if method == "bilayer" else plan_single
-    return runner(c, seed=seed, progress=progress, settings=settings)
+    _check_seed(seed)
+    if isinstance(case, str | Path):
+        from taccs.case import load_case
+
+        case = load_case(case)
+    if getattr(case, "robot", None) is None:
+        raise ValueError(f"case {getattr(case, 'name', case)!r} has no robot loaded (load_robot=False?)")
+    ws = Workspace.build(
+        case.problem, case.robot, clearance=case.clearance_model, reference=case.reference_model
+    )
+    return plan_problem(
+        ws, config or case.planner_config, method, seed, progress, case_path=getattr(case, "path", None)
+    )

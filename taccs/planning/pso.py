@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from taccs.errors import PlanningError
+from taccs.settings import PAPER_LAYER1, PAPER_LAYER2, PAPER_SINGLE, PSOSettings
 
 __all__ = [
     "PAPER_LAYER1",
@@ -59,51 +60,6 @@ Objective = Callable[[NDArray[np.float64]], tuple[Any, ...]]
 #: Reasons a run stops.
 STOP_CONVERGED = "converged"
 STOP_MAX_ITER = "max_iter"
-
-
-@dataclass(frozen=True)
-class PSOSettings:
-    """Settings of one PSO run.
-
-    Attributes:
-        w: inertia weight omega.
-        phi: ratio of each variable's maximum flying velocity to its search range (Section 4: 0.1 to 0.2).
-        n_particles: swarm size N_p.
-        c1: cognitive coefficient (not given in the paper; default 2.0).
-        c2: social coefficient (not given in the paper; default 2.0).
-        tol: improvement of the global best regarded as "no change" (Algorithm A1 line 30: 0.001).
-        patience: number of successive "no change" iterations that stops the run (15).
-        max_iter: cap on the number of iterations (swarm evaluations).
-    """
-
-    w: float = 0.8
-    phi: float = 0.15
-    n_particles: int = 15
-    c1: float = 2.0
-    c2: float = 2.0
-    tol: float = 1e-3
-    patience: int = 15
-    max_iter: int = 1000
-
-    def __post_init__(self) -> None:
-        for name in ("w", "phi", "c1", "c2", "tol"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0.0:
-                raise ValueError(f"PSOSettings.{name} must be finite and >= 0, got {value}")
-        if self.phi <= 0.0:
-            raise ValueError(f"PSOSettings.phi must be > 0, got {self.phi}")
-        for name in ("n_particles", "patience", "max_iter"):
-            value = getattr(self, name)
-            if int(value) != value or value < 1:
-                raise ValueError(f"PSOSettings.{name} must be an integer >= 1, got {value}")
-
-
-#: Best settings of Section 5 for layer 1 of the bi-layer optimisation (Eq. 11).
-PAPER_LAYER1 = PSOSettings(w=0.8, phi=0.15, n_particles=15)
-#: Best settings of Section 5 for layer 2 (Eqs. 12, 13).
-PAPER_LAYER2 = PSOSettings(w=1.2, phi=0.15, n_particles=10)
-#: Best settings of Section 5 for the single optimisation (Eq. 8).
-PAPER_SINGLE = PSOSettings(w=0.8, phi=0.10, n_particles=10)
 
 
 @dataclass(frozen=True)

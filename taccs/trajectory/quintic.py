@@ -14,18 +14,13 @@ kinematic ones (peak velocity / acceleration) have closed forms:
     max |S''(t)| = 10 |d| / (sqrt(3) T^2)         at tau = 1/2 -+ 1/(2 sqrt(3)),
     integral_0^T S'(t)^2 dt = (10/7) d^2 / T.
 
-The arms never move together (Section 4): arm 1 moves over [0, T_A1] while arm 2 holds its start
-configuration, then arm 2 moves over [T_A1, T_A1 + T_A2] while arm 1 holds its end configuration
-(:class:`TwoArmTrajectory`).
+The whole two-arm motion (arm 1 first, then arm 2) is :class:`taccs.trajectory.motion.Motion`.
 
 Units: rad, rad/s, rad/s^2, s. Batch axes come first; a single arm configuration has shape ``(6,)``, a
 swarm of them ``(N, 6)`` with one motion time per row ``(N,)``.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,9 +30,6 @@ __all__ = [
     "EFFORT_FACTOR",
     "LIMIT_RTOL",
     "VELOCITY_PEAK_FACTOR",
-    "MotionSample",
-    "TwoArmTrajectory",
-    "Motion",
     "effort_integral",
     "min_duration",
     "peak_acceleration",
@@ -368,174 +360,3 @@ def segment_samples(theta_s: ArrayLike, theta_e: ArrayLike, n_samples: int) -> N
     theta_s, d, _ = _joint_arrays(theta_s, theta_e, 1.0)
     sigma = np.linspace(0.0, 1.0, int(n_samples))
     return theta_s[..., None, :] + d[..., None, :] * sigma[:, None]
-
-
-# ----------------------------------------------------------------------------------------------------------
-# The whole TACCS motion: arm 1, then arm 2
-# ----------------------------------------------------------------------------------------------------------
-class MotionSample(NamedTuple):
-    """Configuration, velocity and acceleration of all 12 joints (arm 1 joints 0-5, arm 2 joints 6-11).
-
-    Each is (12,) for a scalar time or (n, 12) for n times [rad, rad/s, rad/s^2].
-    """
-
-    q: NDArray[np.float64]
-    v: NDArray[np.float64]
-    a: NDArray[np.float64]
-
-
-def _arm_vector(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    value = np.asarray(value, dtype=float)
-    if value.shape != (6,) or not np.all(np.isfinite(value)):
-        raise ValueError(f"TwoArmTrajectory.{name} must be a finite array of shape (6,), got {value!r}")
-    return value
-
-
-@dataclass(frozen=True)
-class TwoArmTrajectory:
-    """The TACCS motion of Section 4: arm 1 over [0, T_A1], then arm 2 over [T_A1, T_A1 + T_A2].
-
-    While arm 1 moves from ``q1_start`` to ``q1_end``, arm 2 holds ``q2_start``; then arm 2 moves from
-    ``q2_start`` to ``q2_end`` while arm 1 holds ``q1_end``. Each arm follows Eq. 9 with its own time.
-
-    Attributes:
-        q1_start, q1_end, q2_start, q2_end: joint angles, shape (6,) [rad].
-        t_a1, t_a2: motion times T_A1, T_A2 [s] (0 only for an arm that does not move).
-    """
-
-    q1_start: NDArray[np.float64]
-    q1_end: NDArray[np.float64]
-    q2_start: NDArray[np.float64]
-    q2_end: NDArray[np.float64]
-    t_a1: float
-    t_a2: float
-
-    def __post_init__(self) -> None:
-        for name in ("q1_start", "q1_end", "q2_start", "q2_end"):
-            object.__setattr__(self, name, _arm_vector(name, getattr(self, name)))
-        for name, q0, q1 in (("t_a1", self.q1_start, self.q1_end), ("t_a2", self.q2_start, self.q2_end)):
-            T = float(getattr(self, name))
-            if not np.isfinite(T) or T < 0.0 or (T == 0.0 and np.any(q0 != q1)):
-                raise ValueError(
-                    f"TwoArmTrajectory.{name} must be finite and >= 0 s (> 0 if the arm moves), got {T}"
-                )
-            object.__setattr__(self, name, T)
-
-    @property
-    def duration(self) -> float:
-        """Total motion time T_A1 + T_A2 [s]."""
-        return self.t_a1 + self.t_a2
-
-    @property
-    def q_start(self) -> NDArray[np.float64]:
-        """Start configuration of all 12 joints, shape (12,) [rad]."""
-        return np.concatenate([self.q1_start, self.q2_start])
-
-    @property
-    def q_end(self) -> NDArray[np.float64]:
-        """End configuration of all 12 joints, shape (12,) [rad]."""
-        return np.concatenate([self.q1_end, self.q2_end])
-
-    @property
-    def path_length(self) -> float:
-        """Joint path length, sum over the 12 joints of |theta_E - theta_S| [rad] ("Path" of Table 4)."""
-        return float(np.sum(np.abs(self.q_end - self.q_start)))
-
-    def _times(self, t: ArrayLike) -> tuple[NDArray[np.float64], bool]:
-        t = np.asarray(t, dtype=float)
-        if t.ndim > 1:
-            raise ValueError(f"TwoArmTrajectory.sample: t must be a scalar or of shape (n,), got {t.shape}")
-        # A few ulps of slack so that a sample placed at T_A1 + T_A2 by float arithmetic is accepted.
-        slack = 8.0 * np.finfo(float).eps * max(self.duration, 1.0)
-        if not np.all(np.isfinite(t)) or np.any((t < -slack) | (t > self.duration + slack)):
-            raise ValueError(f"TwoArmTrajectory.sample: t must lie in [0, {self.duration}] s, got {t}")
-        return np.atleast_1d(t), t.ndim == 0
-
-    def path_parameter(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Normalised path parameters (s of arm 1, s of arm 2) at time(s) t.
-
-        Args:
-            t: time(s) [s] in [0, T_A1 + T_A2], scalar or (n,).
-
-        Returns:
-            Shape (2,) or (n, 2), each in [0, 1].
-        """
-        tt, scalar = self._times(t)
-        tau1 = np.ones_like(tt) if self.t_a1 == 0.0 else tt / self.t_a1
-        tau2 = np.ones_like(tt) if self.t_a2 == 0.0 else (tt - self.t_a1) / self.t_a2
-        out = np.stack([s(tau1), s(tau2)], axis=-1)
-        return out[0] if scalar else out
-
-    def sample(self, t: ArrayLike) -> MotionSample:
-        """Configuration, velocity and acceleration of the 12 joints at time(s) t.
-
-        Args:
-            t: time(s) [s] in [0, T_A1 + T_A2], scalar or (n,).
-
-        Returns:
-            :class:`MotionSample` with q, v, a each (12,) or (n, 12).
-        """
-        tt, scalar = self._times(t)
-        t2 = tt - self.t_a1
-        parts = []
-        for fn in (quintic_position, quintic_velocity, quintic_acceleration):
-            arm1 = fn(self.q1_start, self.q1_end, self.t_a1, tt)
-            arm2 = fn(self.q2_start, self.q2_end, self.t_a2, t2)
-            # The quintic holds theta_S for t <= 0 and theta_E for t >= T: that is exactly "arm 2 waits at
-            # q2_start while arm 1 moves" and "arm 1 stays at q1_end while arm 2 moves".
-            full = np.concatenate([arm1, arm2], axis=-1)
-            parts.append(full[0] if scalar else full)
-        return MotionSample(*parts)
-
-    def path_sample_times(self, n_per_arm: int) -> NDArray[np.float64]:
-        """Times placing ``n_per_arm`` samples uniformly in the path parameter of each arm's motion.
-
-        The samples are the configurations of :func:`segment_samples` of each arm (geometric path samples,
-        independent of T_A1, T_A2); the configuration at T_A1 (arm 1 done, arm 2 not started) appears once.
-
-        Args:
-            n_per_arm: samples per arm >= 2, end points included.
-
-        Returns:
-            Increasing times, shape (2 n_per_arm - 1,) [s], from 0 to T_A1 + T_A2.
-        """
-        if int(n_per_arm) != n_per_arm or n_per_arm < 2:
-            raise ValueError(f"n_per_arm must be an integer >= 2, got {n_per_arm}")
-        tau = s_inverse(np.linspace(0.0, 1.0, int(n_per_arm)))
-        t1 = self.t_a1 * tau
-        t2 = self.t_a1 + self.t_a2 * tau[1:]
-        times = np.concatenate([t1, t2])
-        times[-1] = self.duration
-        return times
-
-    def max_joint_step(self, n_per_arm: int) -> float:
-        """Largest change of one joint angle between consecutive :meth:`path_sample_times` samples [rad].
-
-        Useful for bounding how far the robot can move between clearance samples.
-        """
-        if int(n_per_arm) != n_per_arm or n_per_arm < 2:
-            raise ValueError(f"n_per_arm must be an integer >= 2, got {n_per_arm}")
-        d = np.abs(self.q_end - self.q_start)
-        return float(d.max() / (int(n_per_arm) - 1))
-
-    def peak_velocity(self) -> NDArray[np.float64]:
-        """Peak |joint velocity| of each of the 12 joints over the motion, shape (12,) [rad/s]."""
-        return np.concatenate(
-            [
-                peak_velocity(self.q1_start, self.q1_end, self.t_a1),
-                peak_velocity(self.q2_start, self.q2_end, self.t_a2),
-            ]
-        )
-
-    def peak_acceleration(self) -> NDArray[np.float64]:
-        """Peak |joint acceleration| of each of the 12 joints over the motion, shape (12,) [rad/s^2]."""
-        return np.concatenate(
-            [
-                peak_acceleration(self.q1_start, self.q1_end, self.t_a1),
-                peak_acceleration(self.q2_start, self.q2_end, self.t_a2),
-            ]
-        )
-
-
-#: Short alias: the whole two-arm motion.
-Motion = TwoArmTrajectory

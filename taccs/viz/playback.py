@@ -2,10 +2,9 @@
 
 A Plan (``taccs.plan/1`` JSON, a mapping, or an object with ``to_dict()``) is read through the fields
 :data:`PLAN_FIELDS` only. Its motion is the paper's (Section 4, Eq. 9): arm 1's joints (the first six)
-follow the quintic time scaling s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 from ``q_start[:6]`` to
-``q_target[:6]`` over [0, T_A1] while arm 2 holds ``q_start[6:]``; then arm 2 moves over
-[T_A1, T_A1 + T_A2]. The sampling is implemented here from that formula (the test suite checks it against
-``taccs.trajectory.quintic``).
+follow the quintic time scaling of Eq. 9 from their start to their target over [0, T_A1] while arm 2 holds its
+start; then arm 2 moves over [T_A1, T_A1 + T_A2]. It is sampled by the one motion object of the project,
+:class:`taccs.trajectory.motion.Motion`.
 
 Before drawing, the plan is checked against the robot and the case it is shown with: a plan of another
 robot (URDF name or SHA-256) or another case (name or SHA-256 of the case file) raises
@@ -24,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from taccs.errors import ViewerError
+from taccs.trajectory.motion import Motion
 from taccs.viz.robot_model import REPO_ROOT, RobotDrawing, file_sha256
 from taccs.viz.scene import Viewer, build_scene, open_viewer, recording_viewer, sample_scene
 
@@ -35,12 +35,6 @@ PLAN_FIELDS = ("format", "robot", "case", "q_start", "q_target", "T_A1", "T_A2")
 #: Default animation sample rate [frames per second].
 DEFAULT_FPS = 30.0
 _N_JOINTS = 12
-
-
-def quintic_scaling(tau: np.ndarray) -> np.ndarray:
-    """Eq. 9's time scaling s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau clipped to [0, 1]; shape as tau."""
-    tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -138,14 +132,8 @@ def plan_motion(plan: Mapping[str, Any], fps: float = DEFAULT_FPS) -> tuple[np.n
     t1, t2 = plan["T_A1"], plan["T_A2"]
     total = t1 + t2
     t = np.unique(np.concatenate([np.arange(0.0, total, 1.0 / fps), [t1, total]]))
-    q0 = np.asarray(plan["q_start"], float)
-    q1 = np.asarray(plan["q_target"], float)
-    s1 = quintic_scaling(t / t1) if t1 > 0 else np.ones_like(t)
-    s2 = quintic_scaling((t - t1) / t2) if t2 > 0 else (t >= t1).astype(float)
-    q = np.empty((t.size, _N_JOINTS))
-    q[:, :6] = q0[:6] + s1[:, None] * (q1[:6] - q0[:6])
-    q[:, 6:] = q0[6:] + s2[:, None] * (q1[6:] - q0[6:])
-    return t, q
+    motion = Motion.two_arm(np.asarray(plan["q_start"], float), np.asarray(plan["q_target"], float), t1, t2)
+    return t, motion.sample(np.clip(t, 0.0, motion.duration)).q
 
 
 def _resolve(path_text: str, relative_to: Path | None) -> Path:

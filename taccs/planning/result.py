@@ -14,30 +14,26 @@ JSON keys (format ``taccs.plan/1``; the viewer depends on the first group)::
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
 import platform
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from taccs.planning.safety import SafetySettings
-from taccs.trajectory.quintic import TwoArmTrajectory
+from taccs.trajectory.motion import Motion, MotionSample
 
 __all__ = [
     "FORMAT",
     "FRAME2_POSE_NAMES",
     "UNITS",
     "Plan",
-    "PlannerSettings",
-    "case_settings",
+    "file_sha256",
     "load_plan",
-    "make_plan",
     "software_versions",
 ]
 
@@ -62,120 +58,6 @@ UNITS = {
     "frame2_pose": "m, m, m, rad, rad, rad",
     "wall_time": "s",
 }
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    """Settings of the planners beyond the case file (the case holds PSO settings, limits and weights).
-
-    Attributes:
-        polish: after the PSO, refine the best particle(s) on the continuous variables, the IK branch fixed,
-            feasibility kept (issue 4 item 7 "quality"); the paper's PSO result is reported too.
-        polish_method: single: ``"lazy"`` (Nelder-Mead on the cheap objective, the clearance screened once
-            per round, :func:`taccs.planning.single.lazy_polish`) or ``"nelder-mead"`` (the clearance
-            screened at every evaluation; slow).
-        polish_rounds: single, ``"lazy"``: Nelder-Mead rounds (each ended by one batched screen).
-        polish_starts: single: polish up to this many distinct personal bests of the final swarm (the global
-            best first; "distinct": another branch combination or farther than ``exclusion_radius`` in
-            scaled pose) and keep the best certified result; 1 polishes the global best only.
-        polish_max_evals: function evaluations of one polish (bi-layer: SLSQP iterations cap
-            ``layer1_polish_iters`` instead).
-        polish_xatol: Nelder-Mead tolerance on the variables, as a fraction of each variable's range.
-        polish_fatol: tolerance on the objective (the least improvement a polish round must make).
-        layer1_polish_iters: bi-layer: SLSQP iterations of the layer-1 polish.
-        prune: skip the expensive clearance for IK branch combinations that could not improve their
-            particle's personal best (the PSO's state is unchanged by this).
-        max_certifications: single: certifications per PSO iteration (candidates that would become the global
-            best); beyond it they count as infeasible for that iteration.
-        max_restarts: bi-layer: times layer 1 is re-run (new seed, failed solution excluded) when the global
-            judgement of the clearance along the motion fails.
-        max_alternatives: bi-layer: personal bests of the swarm certified after a failed judgement before
-            layer 1 is re-run.
-        alternative_rtol: bi-layer: only personal bests with f_B-1 within this fraction of the PSO's best
-            are tried (a much worse one would cost more optimality than a re-run costs time).
-        exclusion_radius: bi-layer: a rejected layer-1 solution excludes its branch combination within this
-            distance, in variables scaled to [0, 1] by their bounds.
-        layer1_gate_samples: bi-layer: path samples per arm of the sampled clearance check that a layer-1
-            candidate must pass to become the global best (a deviation from Algorithm A2, which checks the
-            motion only in the global judgement after layer 1; see :mod:`taccs.planning.bilayer`); 0 turns
-            the check off (the paper's layer 1).
-        layer1_gate_fine: bi-layer: samples per arm of a second stage of that check, run when the first
-            passes (0: none; re-runs use at least ``safety.loop_samples_fine``).
-        parallel_layer2: run the two layer-2 optimisations in a thread pool.
-        layer2_interval: bi-layer: the layer-2 search interval of T_Ai: ``"feasible"`` [T_min,Ai, T_Ai,max]
-            (T_min from the velocity / acceleration limits, closed form) or ``"wide"``
-            [layer2_lower * T_Ai,max, T_Ai,max].
-        layer2_lower: bi-layer, ``"wide"`` interval: its lower end as a fraction of T_Ai,max.
-        single_t_lower: single: lower bound of T_A1 and T_A2 in the search box [s].
-        single_init: single: fraction of the swarm started at Monte-Carlo feasible points
-            (:func:`taccs.planning.single.feasible_start`); 0 starts every particle uniformly at random.
-        layer1_init: bi-layer: fraction of the layer-1 swarm started at such points (ranked by f_B-1,
-            passing DI_E and the gate); 0: all uniformly at random (the re-runs always start half the swarm at
-            points whose sampled motion passes).
-        init_samples: bi-layer: poses drawn for those starting points (their IK and cheap constraints are one
-            batched evaluation).
-        single_init_samples: single: the same for the single-layer swarm (more: its polish starts from the
-            personal bests, so better starts lower F; 4096 poses cost about 0.1 s of IK).
-        init_max_checks: most (pose, branch combination) pairs clearance-checked for them.
-        safety: clearance sampling and certification (:class:`taccs.planning.safety.SafetySettings`).
-    """
-
-    polish: bool = True
-    polish_method: str = "lazy"
-    polish_rounds: int = 3
-    polish_starts: int = 4
-    polish_max_evals: int = 300
-    polish_xatol: float = 1e-5
-    polish_fatol: float = 1e-6
-    layer1_polish_iters: int = 10
-    prune: bool = True
-    max_certifications: int = 3
-    max_restarts: int = 5
-    max_alternatives: int = 3
-    alternative_rtol: float = 0.02
-    exclusion_radius: float = 0.05
-    layer1_gate_samples: int = 9
-    layer1_gate_fine: int = 33
-    parallel_layer2: bool = True
-    layer2_interval: str = "feasible"
-    layer2_lower: float = 0.01
-    single_t_lower: float = 0.05
-    single_init: float = 0.5
-    layer1_init: float = 0.34
-    init_samples: int = 1024
-    single_init_samples: int = 4096
-    init_max_checks: int = 256
-    safety: SafetySettings = field(default_factory=SafetySettings)
-
-    def __post_init__(self) -> None:
-        if self.layer2_interval not in ("feasible", "wide"):
-            raise ValueError(
-                f"PlannerSettings.layer2_interval must be 'feasible' or 'wide', got {self.layer2_interval!r}"
-            )
-        if self.max_restarts < 0 or self.polish_max_evals < 1:
-            raise ValueError("PlannerSettings.max_restarts must be >= 0 and polish_max_evals >= 1")
-        if self.polish_method not in ("lazy", "nelder-mead"):
-            raise ValueError(
-                f"PlannerSettings.polish_method must be 'lazy' or 'nelder-mead', got {self.polish_method!r}"
-            )
-        for name in ("polish_starts", "polish_rounds", "layer1_polish_iters"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"PlannerSettings.{name} must be >= 1, got {getattr(self, name)}")
-        if self.layer1_gate_samples < 0 or self.layer1_gate_samples == 1:
-            raise ValueError(
-                f"PlannerSettings.layer1_gate_samples must be 0 (off) or >= 2, got {self.layer1_gate_samples}"
-            )
-
-    def to_dict(self) -> dict[str, Any]:
-        """Nested plain dict (for JSON)."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> PlannerSettings:
-        """Inverse of :meth:`to_dict`."""
-        d = dict(d)
-        safety = SafetySettings(**d.pop("safety", {}))
-        return cls(**d, safety=safety)
 
 
 def software_versions() -> dict[str, str]:
@@ -308,19 +190,17 @@ class Plan:
         return self.T_A1 + self.T_A2
 
     @property
-    def trajectory(self) -> TwoArmTrajectory:
+    def motion(self) -> Motion:
         """The motion: arm 1 over [0, T_A1], then arm 2 over [T_A1, T] (Eq. 9)."""
-        return TwoArmTrajectory(
-            self.q_start[:6], self.q_target[:6], self.q_start[6:], self.q_target[6:], self.T_A1, self.T_A2
-        )
+        return Motion.two_arm(self.q_start, self.q_target, self.T_A1, self.T_A2)
 
     def sample(self, t: ArrayLike) -> NDArray[np.float64]:
         """Configuration at time(s) t in [0, T] [s]: shape (12,) for a scalar, (n, 12) for (n,) [rad]."""
-        return self.trajectory.sample(t).q
+        return self.motion.sample(t).q
 
-    def sample_full(self, t: ArrayLike):  # noqa: ANN201 - MotionSample
+    def sample_full(self, t: ArrayLike) -> MotionSample:
         """Configuration, velocity and acceleration at time(s) t (:class:`MotionSample`)."""
-        return self.trajectory.sample(t)
+        return self.motion.sample(t)
 
     # ------------------------------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -445,129 +325,3 @@ def _num(x: float) -> float | str:
 
 def _unnum(x: float | str) -> float:
     return float(x)
-
-
-#: FK of the returned target must reproduce the case's frame-3 pose to this (rotation and metres).
-IK_CONSISTENCY_TOL = 1e-9
-
-
-def case_settings(case) -> dict[str, Any]:  # noqa: ANN001
-    """The case's planning settings as plain data (SI units)."""
-    return {
-        "target_T_3_in_1": np.asarray(case.target).tolist(),
-        "bounds": np.asarray(case.bounds).tolist(),
-        "bounds_names": list(case.variable_names),
-        "joint_lower": np.asarray(case.joint_lower).tolist(),
-        "joint_upper": np.asarray(case.joint_upper).tolist(),
-        "v_max": np.asarray(case.v_max).tolist(),
-        "a_max": np.asarray(case.a_max).tolist(),
-        "T_max": float(case.T_max),
-        "clearance_threshold": float(case.clearance_threshold),
-        "epsilon": float(case.epsilon),
-        "slice_spacing": float(case.slice_spacing),
-        "pso": {k: dict(v) for k, v in case.pso.items()},
-        "objective": dict(case.objective),
-    }
-
-
-def make_plan(
-    case,  # noqa: ANN001
-    *,
-    method: str,
-    seed: int | None,
-    q_target: ArrayLike,
-    frame2_pose: ArrayLike,
-    branch: tuple[int, int],
-    T_A1: float,  # noqa: N803
-    T_A2: float,  # noqa: N803
-    objective: float,
-    objectives: dict[str, dict[str, float]],
-    certificate,  # noqa: ANN001 - safety.MotionCertificate
-    history: dict[str, list[float]],
-    iterations: dict[str, int],
-    restarts: int,
-    t0: float,
-    settings: PlannerSettings,
-) -> Plan:
-    """Check a planner's result against every constraint and Coal, and package it as a :class:`Plan`.
-
-    Independent of the search: joint ranges at both ends (the joint path is a straight segment, so the ends
-    suffice), closed-form velocity / acceleration peaks, T_A1 + T_A2 <= T_max, FK of ``q_target`` against the
-    case's target, the certificate, and Coal's exact distances at ``safety.exact_samples`` samples per arm.
-
-    Raises:
-        PlanningError: naming the violated constraint (never returns a plan that violates one).
-    """
-    import time
-
-    from taccs.errors import PlanningError
-    from taccs.planning.safety import exact_recheck
-    from taccs.trajectory.quintic import LIMIT_RTOL
-
-    qs = np.asarray(case.q_start, dtype=float)
-    qt = np.asarray(q_target, dtype=float)
-    where = f"case {case.name}, {method}"
-    if not (np.all(qt >= case.joint_lower) and np.all(qt <= case.joint_upper)):
-        raise PlanningError(
-            f"{where}: target configuration outside the joint ranges", constraint="joint_range"
-        )
-    traj = TwoArmTrajectory(qs[:6], qt[:6], qs[6:], qt[6:], T_A1, T_A2)
-    v_peak = traj.peak_velocity()
-    a_peak = traj.peak_acceleration()
-    if np.any(v_peak > case.v_max * (1 + LIMIT_RTOL)) or np.any(a_peak > case.a_max * (1 + LIMIT_RTOL)):
-        raise PlanningError(f"{where}: joint velocity / acceleration limits violated", constraint="limits")
-    if traj.duration > case.T_max * (1 + 1e-12):
-        raise PlanningError(f"{where}: T = {traj.duration:.4g} s > T_max = {case.T_max:g} s", "T_max")
-    _, T3 = case.robot.fk(qt)
-    err = float(np.max(np.abs(np.asarray(T3) - np.asarray(case.target))))
-    if err > IK_CONSISTENCY_TOL:
-        raise PlanningError(f"{where}: FK of the target configuration misses the target by {err:.3g}", "ik")
-    if not certificate.ok:
-        raise PlanningError(
-            f"{where}: {certificate.reason}", constraint=certificate.constraint or "clearance"
-        )
-    thr = float(case.clearance_threshold)
-    exact, exact_pair = exact_recheck(case, qs, qt, settings.safety.exact_samples)
-    if exact < thr or exact < certificate.min_clearance - 1e-9:
-        raise PlanningError(
-            f"{where}: Coal's exact distance {exact * 1e3:.2f} mm ({exact_pair}) contradicts the certified "
-            f"clearance {certificate.min_clearance * 1e3:.2f} mm (threshold {thr * 1e3:.1f} mm)",
-            constraint="clearance",
-        )
-    path = float(np.sum(np.abs(qt - qs)))
-    robot_urdf = getattr(case, "robot_path", None)
-    robot_name = getattr(case.robot, "name", None) or (Path(robot_urdf).stem if robot_urdf else "robot")
-    case_path = None if case.path is None else str(case.path)
-    return Plan(
-        method=method,
-        seed=seed,
-        case_name=case.name,
-        case_path=case_path,
-        case_sha256=file_sha256(case.path),
-        robot_name=str(robot_name),
-        robot_urdf=None if robot_urdf is None else str(robot_urdf),
-        robot_sha256=file_sha256(robot_urdf),
-        q_start=qs,
-        q_target=qt,
-        T_A1=float(T_A1),
-        T_A2=float(T_A2),
-        objective=float(objective),
-        objectives={k: {kk: float(vv) for kk, vv in v.items()} for k, v in objectives.items()},
-        F=traj.duration + path,
-        path_length=path,
-        v_max=float(v_peak.max()),
-        a_max=float(a_peak.max()),
-        min_clearance=float(certificate.min_clearance),
-        min_clearance_pair=certificate.min_clearance_pair,
-        min_clearance_exact=exact,
-        min_clearance_exact_pair=exact_pair,
-        min_self_distance=float(certificate.min_self_distance),
-        frame2_pose=np.asarray(frame2_pose, dtype=float),
-        branch=branch,
-        history={k: [float(x) for x in v] for k, v in history.items()},
-        iterations={k: int(v) for k, v in iterations.items()},
-        restarts=int(restarts),
-        wall_time=time.perf_counter() - t0,
-        settings={"method": method, "case": case_settings(case), "planner": settings.to_dict()},
-        versions=software_versions(),
-    )

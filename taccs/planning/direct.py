@@ -1,0 +1,177 @@
+"""The default planner: the minimum of Eq. 8 by a branch-aware screen and joint-space refinements.
+
+The problem's structure makes a swarm unnecessary. With the times in closed form
+(:func:`taccs.planning.timing.best_times`) Eq. 8 is a function of the target configuration alone, i.e. of the
+six frame-2 variables and one of the 64 IK branch pairs. So:
+
+1. **Screen** (:func:`taccs.planning.screening.screen_starts`): a few thousand frame-2 poses spread over the
+   bounds box, all their branch pairs at once (IK, ranges, objective, T_max), the clearance along the two
+   straight motions at a few samples, checked in increasing objective order per branch pair. The best clear
+   target of each of the most promising branch pairs is a start.
+2. **Refine** (:func:`taccs.planning.refine.refine_target`): from each start, SLSQP in joint space with the FK
+   equality, the frame-2 box, the limits and exact clearance constraints; smooth where pose-space search
+   stalls (the box faces and arm-1 J5 = 0).
+3. **Certify** (:func:`taccs.planning.certification.certify_motion`) in increasing objective order; the first
+   certified one is the best. A refinement whose motion fails the certificate between samples is refined
+   again with the failing sample imposed.
+
+This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form,
+which is
+why it is named ``"direct"``. Its randomness is only the scrambling of the screen's Sobol points.
+"""
+
+from __future__ import annotations
+
+import heapq
+import logging
+from collections.abc import Callable
+
+import numpy as np
+
+from taccs.errors import PlanningError
+from taccs.planning.certification import MotionCertificate, certify_motion
+from taccs.planning.finalize import Solution
+from taccs.planning.refine import (
+    Refined,
+    branch_of,
+    close_rows_at,
+    evaluate_target,
+    motion_clearance,
+    refine_target,
+)
+from taccs.planning.screening import Start, screen_starts
+from taccs.planning.workspace import Workspace
+from taccs.settings import PlannerConfig
+from taccs.trajectory.motion import Motion
+
+__all__ = ["certified_best", "plan_direct"]
+
+logger = logging.getLogger(__name__)
+
+Progress = Callable[[str, int, float], None]
+
+#: Refinements of one start after a failed certificate (each imposes the failing sample).
+_RECERTIFY_ROUNDS = 3
+
+
+def certified_best(
+    ws: Workspace,
+    config: PlannerConfig,
+    starts: list[Start],
+    *,
+    kind: str = "eq8",
+    progress: Progress | None = None,
+    stage: str = "refine",
+) -> tuple[Refined, MotionCertificate] | None:
+    """The best certified target reachable from the starts by refinement (or a start itself).
+
+    Every start is first refined on the kinematic problem alone (cheap). Candidates are then taken in
+    increasing objective order: a kinematic optimum whose motion keeps the clearance is certified; one that
+    does not is refined again with the clearance constraints and goes back into the queue with its new value;
+    a start is certified as it is. The first certified candidate is returned: nothing left in the queue has a
+    lower value, and a constrained refinement is never better than the kinematic one it comes from.
+
+    Returns:
+        (the target, its certificate), or None when nothing could be certified.
+    """
+    obj, margin = config.objective, config.search.margin
+    level = ws.problem.clearance_threshold + 0.5 * margin
+    queue: list[tuple[float, int, str, Refined, Start]] = []
+    for k, start in enumerate(starts):
+        r = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, clearance=False)
+        heapq.heappush(queue, (r.value, 2 * k, "free", r, start))
+        heapq.heappush(
+            queue, (start.value, 2 * k + 1, "start", evaluate_target(ws, start.q, obj, kind), start)
+        )
+        if progress is not None:
+            progress(stage, k + 1, queue[0][0])
+    seen: list[np.ndarray] = []
+    blocked: list[tuple[np.ndarray, int]] = []  # colliding kinematic optima, and how often they were tried
+    count = len(queue)
+    while queue:
+        _, _, what, r, start = heapq.heappop(queue)
+        if not r.ok:
+            continue
+        if what == "free":
+            hit = next((k for k, (q, _) in enumerate(blocked) if np.allclose(r.q, q, atol=1e-9)), None)
+            if hit is not None:
+                # The same colliding optimum from another start: its constrained optimum may differ.
+                if blocked[hit][1] >= config.search.constrained_per_basin:
+                    continue
+                blocked[hit] = (blocked[hit][0], blocked[hit][1] + 1)
+            elif motion_clearance(ws, r.q, config.refine, margin) < level:
+                blocked.append((r.q, 1))
+            else:
+                hit = -1
+            if hit != -1:
+                rc = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, hint=r.q)
+                count += 1
+                heapq.heappush(queue, (rc.value, count, "constrained", rc, start))
+                continue
+        if any(np.allclose(r.q, q, atol=1e-9) for q in seen):
+            continue
+        seen.append(r.q)
+        cert, r = _certify_or_repair(ws, config, r, kind)
+        if cert.ok:
+            return r, cert
+    return None
+
+
+def _certify_or_repair(ws: Workspace, config: PlannerConfig, r: Refined, kind: str) -> tuple:
+    motion = Motion.two_arm(ws.problem.q_start, r.q, *r.times)
+    cert = certify_motion(ws, motion, config.certification)
+    rows: set[tuple[int, float, int]] = set()
+    for _ in range(_RECERTIFY_ROUNDS):
+        if cert.ok or cert.constraint != "clearance":
+            break
+        # Impose the sample where the certificate failed (and its neighbours), for the pairs near it.
+        rows |= close_rows_at(ws, r.q, cert.failed_segment, float(cert.failed_sigma), config.refine)
+        r2 = refine_target(
+            ws,
+            r.q,
+            config.objective,
+            config.refine,
+            kind=kind,
+            margin=2 * config.search.margin,
+            extra_rows=rows,
+        )
+        if not r2.ok:
+            break
+        r = r2
+        cert = certify_motion(ws, Motion.two_arm(ws.problem.q_start, r.q, *r.times), config.certification)
+    return cert, r
+
+
+def plan_direct(
+    ws: Workspace, config: PlannerConfig, rng: np.random.Generator, progress: Progress | None = None
+) -> Solution:
+    """Minimise Eq. 8 over every constraint (module docstring).
+
+    Raises:
+        PlanningError: no target passed the screen (``"clearance"``: every straight motion of the sampled
+            targets collides) or none of the refined targets could be certified.
+    """
+    screen = screen_starts(ws, config.objective, config.search, rng)
+    starts = screen.starts
+    if progress is not None:
+        progress("screen", 1, min((s.value for s in starts), default=float("inf")))
+    if not starts:
+        raise screen.failure(ws.problem.name, ws.problem.clearance_threshold)
+    best = certified_best(ws, config, starts, progress=progress)
+    if best is None:
+        raise PlanningError(
+            f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "
+            "collision-free along its motion",
+            constraint="clearance",
+        )
+    r, cert = best
+    return Solution(
+        q_target=r.q,
+        times=r.times,
+        objective=r.value,
+        certificate=cert,
+        branch=branch_of(ws, r.q),
+        objectives={"screen": {"best": starts[0].value}, "refined": {"value": r.value}},
+        iterations={"refinements": len(starts)},
+        stats={"poses": screen.n_poses, "starts": len(starts)},
+    )

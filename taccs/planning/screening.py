@@ -1,0 +1,356 @@
+"""The cheap screen of candidate targets: frame-2 poses, their IK branch pairs, objective and sampled
+clearance.
+
+A frame-2 pose (Eq. 2) and the task pose give two IK problems (Eq. 3): arm 1 to frame 2 and arm 2 to frame 3
+seen from frame 2, each with up to 8 analytic solutions (branch slots). A pose therefore stands for up to
+8 x 8 target configurations, branch pair ``(i, j)``. Everything but the clearance along the motion is cheap
+for all of them at once (IK, joint ranges, the objective with its closed-form times, T_max); the clearance is
+screened lazily, in increasing objective order, at a few path samples (not a certificate).
+
+:func:`screen_starts` returns the best screened target of each of the most promising branch pairs: the starts
+of the local refinement (:mod:`taccs.planning.refine`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.stats import qmc
+
+from taccs.description.joints import ARM1, ARM2, N_JOINTS
+from taccs.errors import PlanningError
+from taccs.kinematics.pose import frame2_pose
+from taccs.planning.refine import objective_value
+from taccs.planning.workspace import Workspace
+from taccs.settings import ObjectiveSettings, SearchSettings
+from taccs.trajectory.motion import two_arm_segments
+from taccs.trajectory.quintic import LIMIT_RTOL, min_duration
+
+__all__ = [
+    "BranchTable",
+    "Screen",
+    "Start",
+    "best_clear_combos",
+    "branch_table",
+    "combo_values",
+    "sample_poses",
+    "sampled_clear",
+    "screen_starts",
+    "target_clear",
+]
+
+#: Branch slots of one arm's analytic IK.
+N_ARM_BRANCHES = 8
+#: A branch pair that has one start is screened this deep (poses in objective order) for a second one.
+_SECOND_START_DEPTH = 64
+
+
+@dataclass(frozen=True)
+class BranchTable:
+    """IK solutions of a batch of frame-2 poses, per arm, in fixed branch slots.
+
+    Attributes:
+        poses: frame-2 variables (dx, dy, dz, alpha, beta, gamma), shape (N, 6) [m, rad].
+        q1, q2: arm-1 / arm-2 solutions, shape (N, 8, 6) [rad] (NaN in invalid slots).
+        ok1, ok2: valid slots within the joint ranges, shape (N, 8).
+    """
+
+    poses: NDArray[np.float64]
+    q1: NDArray[np.float64]
+    q2: NDArray[np.float64]
+    ok1: NDArray[np.bool_]
+    ok2: NDArray[np.bool_]
+
+    def targets(self, n: NDArray[np.intp], i: NDArray[np.intp], j: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Target configurations of poses n with branch pairs (i, j), shape (K, 12) [rad]."""
+        return np.concatenate([self.q1[n, i], self.q2[n, j]], axis=-1)
+
+
+@dataclass(frozen=True)
+class Start:
+    """A screened target: the start of a refinement.
+
+    Attributes:
+        q: target configuration, shape (12,) [rad].
+        value: its objective value.
+        branch: (arm-1 slot, arm-2 slot).
+        pose: its frame-2 variables, shape (6,).
+    """
+
+    q: NDArray[np.float64]
+    value: float
+    branch: tuple[int, int]
+    pose: NDArray[np.float64]
+
+
+def sample_poses(bounds: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+    """``n`` frame-2 poses spread over the bounds box (a scrambled Sobol sequence), shape (n, 6)."""
+    sobol = qmc.Sobol(d=bounds.shape[0], scramble=True, seed=rng)
+    u = sobol.random(n)
+    return bounds[:, 0] + u * (bounds[:, 1] - bounds[:, 0])
+
+
+def branch_table(ws: Workspace, poses: NDArray[np.float64]) -> BranchTable:
+    """Both arms' IK for every pose (batched), restricted to the problem's joint ranges."""
+    p = ws.problem
+    T2 = frame2_pose(poses)
+    T32 = np.linalg.solve(T2, p.target)
+    T32[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    q1, ok1 = ws.robot.arm1.ik_batch(T2)
+    q2, ok2 = ws.robot.arm2.ik_batch(T32)
+    with np.errstate(invalid="ignore"):
+        ok1 = ok1 & np.all((q1 >= p.joint_lower[ARM1]) & (q1 <= p.joint_upper[ARM1]), axis=-1)
+        ok2 = ok2 & np.all((q2 >= p.joint_lower[ARM2]) & (q2 <= p.joint_upper[ARM2]), axis=-1)
+    return BranchTable(np.asarray(poses, dtype=float), q1, q2, ok1, ok2)
+
+
+def combo_values(
+    ws: Workspace, table: BranchTable, objective: ObjectiveSettings, kind: str = "eq8"
+) -> NDArray[np.float64]:
+    """Objective of every (pose, i, j), shape (N, 8, 8); +inf where IK, ranges or T_max fail.
+
+    Eq. 8 with the path energy and Eq. 11 are sums of one term per arm, so they are computed per arm slot
+    (N, 8) and added; other energies couple the arms through T_max and are evaluated per combination.
+    """
+    p = ws.problem
+    valid = table.ok1[:, :, None] & table.ok2[:, None, :]
+    per_arm = kind == "eq11" or objective.energy == "path" or objective.w2 * objective.w_prime == 0.0
+    if per_arm:
+        parts, t_min = [], []
+        for q, arm in ((table.q1, ARM1), (table.q2, ARM2)):
+            qq = np.where(np.isnan(q), 0.0, q)
+            t = min_duration(p.q_start[arm], qq, p.v_max[arm], p.a_max[arm])
+            t_min.append(t)
+            if kind == "eq11":
+                parts.append(np.sum(qq**2, axis=-1))
+            else:
+                path = np.sum(np.abs(qq - p.q_start[arm]), axis=-1)
+                parts.append(objective.w1 * t + objective.w2 * objective.w_prime * path)
+        total = parts[0][:, :, None] + parts[1][:, None, :]
+        values = np.sqrt(total) if kind == "eq11" else total
+        fits = t_min[0][:, :, None] + t_min[1][:, None, :] <= p.T_max * (1.0 + LIMIT_RTOL)
+        return np.where(valid & fits, values, np.inf)
+    n = table.poses.shape[0]
+    q = np.empty((n, N_ARM_BRANCHES, N_ARM_BRANCHES, N_JOINTS))
+    q[..., ARM1] = table.q1[:, :, None, :]
+    q[..., ARM2] = table.q2[:, None, :, :]
+    q[~valid] = p.q_start  # any finite filler; masked below
+    values, _, _ = objective_value(ws, q, objective, kind)
+    return np.where(valid, values, np.inf)
+
+
+def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
+    """Whether the envelope DI >= DI_thred at ``n_samples`` path samples of both segments, per target (K,).
+
+    A screen, not a certificate: DI can exceed the true distance by up to h/2 between and at samples.
+    """
+    k = q_targets.shape[0]
+    if k == 0:
+        return np.zeros(0, dtype=bool)
+    thr = ws.problem.clearance_threshold
+    sigma = np.linspace(0.0, 1.0, n_samples)[1:]  # sigma 0 of segment 1 is the start, shared by all
+    (a0, a1), (b0, b1) = two_arm_segments(ws.problem.q_start, q_targets)
+    configs = np.concatenate(
+        [
+            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
+            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
+        ],
+        axis=1,
+    )  # (K, 2 (n - 1), 12)
+    ok = np.ones(k, dtype=bool)
+    # Targets and their end points first: most failures are there, and they spare the path samples.
+    order = np.r_[2 * len(sigma) - 1, len(sigma) - 1, np.arange(2 * len(sigma))]
+    for col in dict.fromkeys(order):
+        rows = np.flatnonzero(ok)
+        if rows.size == 0:
+            break
+        d = ws.clearance.distance_batch(configs[rows, col], cap=max(thr, 1e-6) * 1.0001).distance
+        ok[rows[d < thr]] = False
+    return ok
+
+
+@dataclass(frozen=True)
+class Screen:
+    """What the screen found.
+
+    Attributes:
+        starts: the starts, best first (possibly none).
+        n_poses: frame-2 poses screened.
+        n_ik: (pose, branch pair) targets with both IKs in the joint ranges.
+        n_fit: those that also fit T_max at their fastest times.
+    """
+
+    starts: list[Start]
+    n_poses: int
+    n_ik: int
+    n_fit: int
+
+    def failure(self, problem_name: str, threshold: float) -> PlanningError:
+        """The PlanningError saying why no start was found (``"ik"``, ``"limits"`` or ``"clearance"``)."""
+        if self.n_ik == 0:
+            return PlanningError(
+                f"{problem_name}: none of {self.n_poses} frame-2 poses in the bounds box has an IK solution "
+                "of both arms within the joint ranges",
+                constraint="ik",
+            )
+        if self.n_fit == 0:
+            return PlanningError(
+                f"{problem_name}: all {self.n_ik} reachable targets of {self.n_poses} frame-2 poses need "
+                "T_A1 + T_A2 above T_max at the joint limits",
+                constraint="limits",
+            )
+        return PlanningError(
+            f"{problem_name}: among {self.n_fit} reachable targets of {self.n_poses} frame-2 poses, none has "
+            f"straight motions that keep the clearance >= {threshold * 1e3:.1f} mm at the screen's samples",
+            constraint="clearance",
+        )
+
+
+def screen_starts(
+    ws: Workspace,
+    objective: ObjectiveSettings,
+    search: SearchSettings,
+    rng: np.random.Generator,
+    *,
+    kind: str = "eq8",
+) -> Screen:
+    """The best sampled-clear target of each of the most promising IK branch pairs, best first.
+
+    Poses are drawn over the bounds box (``search.samples``, doubled up to ``search.max_samples`` while no
+    target passes); for each branch pair, its targets are checked in increasing objective order until
+    ``search.starts_per_branch`` distinct clear ones are found, for the ``search.starts`` best branch pairs.
+    """
+    poses = sample_poses(ws.problem.bounds, search.samples, rng)
+    while True:
+        table = branch_table(ws, poses)
+        values = combo_values(ws, table, objective, kind).reshape(len(poses), -1)
+        starts = _starts_of(ws, table, values, search)
+        if starts or len(poses) >= search.max_samples:
+            n_ik = int((table.ok1[:, :, None] & table.ok2[:, None, :]).sum())
+            return Screen(starts, len(poses), n_ik, int(np.isfinite(values).sum()))
+        more = min(len(poses), search.max_samples - len(poses))
+        poses = np.vstack([poses, sample_poses(ws.problem.bounds, more, rng)])
+
+
+def _starts_of(
+    ws: Workspace, table: BranchTable, values: NDArray[np.float64], search: SearchSettings
+) -> list[Start]:
+    order = np.argsort(values, axis=0, kind="stable")  # per branch pair, poses by value
+    count = np.isfinite(values).sum(axis=0)
+    best = np.where(count > 0, values[order[0], np.arange(values.shape[1])], np.inf)
+    pair_rank = [int(c) for c in np.argsort(best, kind="stable") if count[c] > 0]
+    span = np.maximum(ws.problem.bounds[:, 1] - ws.problem.bounds[:, 0], 1e-12)
+    found: dict[int, list[int]] = {}
+    position = dict.fromkeys(pair_rank, 0)
+    exhausted: set[int] = set()
+    width = 4
+    while True:
+        # The best-ranked pairs that may still give a start; each is checked until it has its starts (a
+        # pair that already has one is not searched to the end for a second).
+        live = [c for c in pair_rank if found.get(c) or c not in exhausted][: search.starts]
+        active = [
+            c
+            for c in live
+            if c not in exhausted
+            and len(found.get(c, [])) < search.starts_per_branch
+            and not (found.get(c) and position[c] >= _SECOND_START_DEPTH)
+        ]
+        if not active:
+            break
+        rows, cols = [], []
+        for c in active:
+            take = order[position[c] : min(position[c] + width, count[c]), c]
+            rows.extend(take.tolist())
+            cols.extend([c] * len(take))
+            position[c] += len(take)
+            if position[c] >= count[c]:
+                exhausted.add(c)
+        rows_a, cols_a = np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp)
+        clear = sampled_clear(
+            ws,
+            table.targets(rows_a, cols_a // N_ARM_BRANCHES, cols_a % N_ARM_BRANCHES),
+            search.screen_samples,
+        )
+        for r, c, ok in zip(rows_a, cols_a, clear, strict=True):
+            kept = found.setdefault(int(c), [])
+            if not ok or len(kept) >= search.starts_per_branch:
+                continue
+            # A second start of the same branch pair must come from elsewhere in the box.
+            if all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
+                kept.append(int(r))
+        width *= 2
+    starts = [
+        Start(
+            q=table.targets(np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES]))[
+                0
+            ],
+            value=float(values[r, c]),
+            branch=(c // N_ARM_BRANCHES, c % N_ARM_BRANCHES),
+            pose=table.poses[r].copy(),
+        )
+        for c, kept in found.items()
+        for r in kept
+    ]
+    starts.sort(key=lambda s: s.value)
+    keep: list[Start] = []
+    pairs_used: set[tuple[int, int]] = set()
+    for s in starts:
+        if s.branch in pairs_used or len(pairs_used) < search.starts:
+            pairs_used.add(s.branch)
+            keep.append(s)
+    return keep
+
+
+def best_clear_combos(
+    ws: Workspace,
+    table: BranchTable,
+    values: NDArray[np.float64],
+    clear: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """Per pose, the branch pair of least value among those that pass ``clear`` (the PSO's particle value).
+
+    The combinations of every pose are taken in increasing value; the expensive check runs in rounds over
+    the whole batch (1, then 2, 4, ... unresolved candidates per pose), so a pose is resolved by its first
+    passing combination, which is therefore its feasible minimiser.
+
+    Args:
+        ws: the workspace.
+        table: the poses' IK solutions.
+        values: shape (N, 64), +inf where a cheap constraint fails.
+        clear: clear(q_targets (K, 12)) -> (K,) bool, the expensive check.
+
+    Returns:
+        ``(combo, value)``: shape (N,) (combo -1 and value +inf where no combination passes).
+    """
+    n = values.shape[0]
+    order = np.argsort(values, axis=1, kind="stable")
+    count = np.isfinite(values).sum(axis=1)
+    combo = np.full(n, -1, dtype=np.intp)
+    best = np.full(n, np.inf)
+    position = np.zeros(n, dtype=np.intp)
+    width = 1
+    while True:
+        open_rows = np.flatnonzero((combo < 0) & (position < count))
+        if open_rows.size == 0:
+            return combo, best
+        take = np.minimum(position[open_rows] + width, count[open_rows]) - position[open_rows]
+        rows = np.repeat(open_rows, take)
+        offsets = np.arange(rows.size) - np.repeat(np.cumsum(take) - take, take)
+        cols = order[rows, position[rows] + offsets]
+        ok = clear(table.targets(rows, cols // N_ARM_BRANCHES, cols % N_ARM_BRANCHES))
+        position[open_rows] += take
+        # The first passing candidate of each row, in value order (cols are ordered within a row).
+        for r, c in zip(rows[ok][::-1], cols[ok][::-1], strict=True):
+            combo[r], best[r] = c, values[r, c]
+        width *= 2
+
+
+def target_clear(ws: Workspace, q_targets: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Envelope DI >= DI_thred at the target configurations themselves (Eq. 14's layer-1 constraint), (K,)."""
+    thr = ws.problem.clearance_threshold
+    if len(q_targets) == 0:
+        return np.zeros(0, dtype=bool)
+    return ws.clearance.distance_batch(q_targets, cap=max(thr, 1e-6) * 1.0001).distance >= thr

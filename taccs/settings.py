@@ -1,0 +1,303 @@
+"""Frozen settings of the planners: PSO layers, objective, search, refinement, certification.
+
+They are built once at the edge (a case file's ``pso`` and ``objective`` sections, plus defaults) into one
+:class:`PlannerConfig` and passed down; the algorithms never read a file. Every field has the paper's value
+where the paper gives one (Section 5) and a documented default otherwise (docs/decisions.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from taccs.trajectory.energy import EnergyTerm, get_energy
+
+__all__ = [
+    "CertificationSettings",
+    "ObjectiveSettings",
+    "PAPER_LAYER1",
+    "PAPER_LAYER2",
+    "PAPER_SINGLE",
+    "PSO_LAYERS",
+    "PSOSettings",
+    "PlannerConfig",
+    "RefineSettings",
+    "SearchSettings",
+]
+
+
+@dataclass(frozen=True)
+class ObjectiveSettings:
+    """Weights of Eqs. 8, 12, 13 and the energy term used in them.
+
+    Attributes:
+        w1: weight of the motion time (the paper: w1 + w2 = 1; not enforced).
+        w2: weight of the energy term.
+        w_prime: w', the scale factor that brings the energy term to the magnitude of the time term.
+        energy: name of the energy term in :data:`ENERGY_TERMS` ("path" or "effort" built in).
+    """
+
+    w1: float = 0.5
+    w2: float = 0.5
+    w_prime: float = 1.0
+    energy: str = "path"
+
+    def __post_init__(self) -> None:
+        for name in ("w1", "w2", "w_prime"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise ValueError(f"ObjectiveSettings.{name} must be finite and >= 0, got {value}")
+        get_energy(self.energy)
+
+    def energy_term(self) -> EnergyTerm:
+        """The callable of :attr:`energy`."""
+        return get_energy(self.energy)
+
+
+@dataclass(frozen=True)
+class PSOSettings:
+    """Settings of one PSO run.
+
+    Attributes:
+        w: inertia weight omega.
+        phi: ratio of each variable's maximum flying velocity to its search range (Section 4: 0.1 to 0.2).
+        n_particles: swarm size N_p.
+        c1: cognitive coefficient (not given in the paper; default 2.0).
+        c2: social coefficient (not given in the paper; default 2.0).
+        tol: improvement of the global best regarded as "no change" (Algorithm A1 line 30: 0.001).
+        patience: number of successive "no change" iterations that stops the run (15).
+        max_iter: cap on the number of iterations (swarm evaluations).
+    """
+
+    w: float = 0.8
+    phi: float = 0.15
+    n_particles: int = 15
+    c1: float = 2.0
+    c2: float = 2.0
+    tol: float = 1e-3
+    patience: int = 15
+    max_iter: int = 1000
+
+    def __post_init__(self) -> None:
+        for name in ("w", "phi", "c1", "c2", "tol"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise ValueError(f"PSOSettings.{name} must be finite and >= 0, got {value}")
+        if self.phi <= 0.0:
+            raise ValueError(f"PSOSettings.phi must be > 0, got {self.phi}")
+        for name in ("n_particles", "patience", "max_iter"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"PSOSettings.{name} must be an integer >= 1, got {value}")
+
+
+#: Best settings of Section 5 for layer 1 of the bi-layer optimisation (Eq. 11).
+PAPER_LAYER1 = PSOSettings(w=0.8, phi=0.15, n_particles=15)
+#: Best settings of Section 5 for layer 2 (Eqs. 12, 13).
+PAPER_LAYER2 = PSOSettings(w=1.2, phi=0.15, n_particles=10)
+#: Best settings of Section 5 for the single optimisation (Eq. 8).
+PAPER_SINGLE = PSOSettings(w=0.8, phi=0.10, n_particles=10)
+#: The PSO layers a configuration holds.
+PSO_LAYERS = ("layer1", "layer2", "single")
+
+
+def _check(
+    cls_name: str, name: str, value: float, low: float, *, integer: bool = False, strict: bool = False
+):
+    """Raise ValueError naming ``cls_name.name`` unless ``value`` is finite and >= (or >) ``low``."""
+    bad = not np.isfinite(value) or value < low or (strict and value == low)
+    if integer:
+        bad = bad or int(value) != value
+    if bad:
+        kind = "an integer" if integer else "a finite number"
+        raise ValueError(f"{cls_name}.{name} must be {kind} {'>' if strict else '>='} {low:g}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """How the candidate targets are found (the screen and the starts of the local refinements).
+
+    Attributes:
+        samples: frame-2 poses of the first screen (a scrambled Sobol sequence over the bounds box, seeded).
+        max_samples: the screen doubles its sample count up to this when it finds no candidate whose sampled
+            motion is clear (narrow free approaches); beyond it the planner reports that no motion was found.
+        starts: local refinements run from the best screened candidates (distinct IK branch pairs first).
+        starts_per_branch: at most this many of them per IK branch pair.
+        screen_samples: path samples per segment of the screen's sampled clearance (not a certificate).
+        constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
+            constraints from up to this many of the starts that lead to it (their constrained optima differ).
+        margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
+            that the certificate between samples has room; a plan whose clearance constraint is active ends
+            within about this much of the threshold.
+    """
+
+    samples: int = 4096
+    max_samples: int = 65536
+    starts: int = 12
+    starts_per_branch: int = 2
+    screen_samples: int = 9
+    constrained_per_basin: int = 3
+    margin: float = 0.0005
+
+    def __post_init__(self) -> None:
+        for name in ("samples", "max_samples", "starts", "starts_per_branch", "constrained_per_basin"):
+            _check("SearchSettings", name, getattr(self, name), 1, integer=True)
+        _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
+        _check("SearchSettings", "margin", self.margin, 0.0)
+        if self.max_samples < self.samples:
+            raise ValueError(
+                f"SearchSettings.max_samples ({self.max_samples}) must be >= samples ({self.samples})"
+            )
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """The local refinement in joint space (SLSQP on the 12 target joints with the FK equality).
+
+    Attributes:
+        max_iter: SLSQP iterations of one refinement.
+        ftol: SLSQP's tolerance on the objective.
+        constraint_samples: path samples per segment at which clearance constraints are imposed first.
+        activation: robot-obstacle pairs closer than DI_thred + activation at a sample become constraints [m].
+        rounds: exchange rounds: after a solve, samples where the motion is not certified are added and the
+            problem is solved again, at most this many times.
+    """
+
+    max_iter: int = 200
+    ftol: float = 1e-10
+    constraint_samples: int = 17
+    activation: float = 0.05
+    rounds: int = 4
+
+    def __post_init__(self) -> None:
+        _check("RefineSettings", "max_iter", self.max_iter, 1, integer=True)
+        _check("RefineSettings", "ftol", self.ftol, 0.0, strict=True)
+        _check("RefineSettings", "constraint_samples", self.constraint_samples, 2, integer=True)
+        _check("RefineSettings", "activation", self.activation, 0.0, strict=True)
+        _check("RefineSettings", "rounds", self.rounds, 1, integer=True)
+
+
+@dataclass(frozen=True)
+class CertificationSettings:
+    """How a motion is certified collision-free for the true shapes (:mod:`taccs.planning.certification`).
+
+    Attributes:
+        initial_samples: samples per segment the bisection starts from.
+        min_width: shortest path-parameter interval the bisection may create before it gives up.
+        report_tol: the reported certified minimum is refined to within this of the sampled minimum [m].
+        max_samples: cap on the samples of one segment's certification.
+        exact_near: where the envelope's lower bound is within this of the threshold, Coal's exact distance
+            (minus ``exact_tolerance``) is used as the lower bound instead, which is tighter by up to h/2 [m].
+        exact_tolerance: Coal's distance accuracy subtracted from its exact distances [m].
+        exact_samples: samples per segment of the final Coal re-check.
+        check_self: certify the distance between non-adjacent robot links too.
+        self_threshold: least allowed distance between them [m].
+        self_samples: initial samples per segment of the self-distance certification.
+    """
+
+    initial_samples: int = 33
+    min_width: float = 1e-6
+    report_tol: float = 5e-3
+    max_samples: int = 20000
+    exact_near: float = 0.03
+    exact_tolerance: float = 1e-6
+    exact_samples: int = 101
+    check_self: bool = True
+    self_threshold: float = 0.0
+    self_samples: int = 17
+
+    def __post_init__(self) -> None:
+        for name in ("initial_samples", "self_samples", "exact_samples"):
+            _check("CertificationSettings", name, getattr(self, name), 2, integer=True)
+        _check("CertificationSettings", "max_samples", self.max_samples, 2, integer=True)
+        for name in ("min_width", "report_tol", "exact_near", "exact_tolerance", "self_threshold"):
+            _check("CertificationSettings", name, getattr(self, name), 0.0)
+
+
+def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
+    out = {}
+    for layer in PSO_LAYERS:
+        value = pso.get(
+            layer, {"layer1": PAPER_LAYER1, "layer2": PAPER_LAYER2, "single": PAPER_SINGLE}[layer]
+        )
+        out[layer] = value if isinstance(value, PSOSettings) else PSOSettings(**value)
+    unknown = sorted(set(pso) - set(PSO_LAYERS))
+    if unknown:
+        raise ValueError(f"PlannerConfig.pso: unknown layer(s) {unknown}; known: {', '.join(PSO_LAYERS)}")
+    return MappingProxyType(out)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Everything a planner needs beyond the problem: PSO layers, objective, search, refinement, certificate.
+
+    Attributes:
+        pso: PSO settings per layer (``layer1``, ``layer2`` of Algorithm A2, ``single`` of Algorithm A1).
+        objective: weights and energy term of Eqs. 8, 12, 13.
+        search: the screen and the starts of the refinements.
+        refine: the joint-space refinement.
+        certification: the certificate of a returned motion.
+        polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
+            returns the PSO's result as the paper does, still certified).
+        max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
+        single_t_lower: single: lower bound of T_A1 and T_A2 in the PSO's search box [s].
+        seeded_swarm: single and bi-layer layer 1: fraction of the swarm started at the screen's best
+            targets (0: all uniformly at random, as Algorithms A1 and A2).
+    """
+
+    pso: Mapping[str, PSOSettings] = field(default_factory=dict)
+    objective: ObjectiveSettings = field(default_factory=lambda: ObjectiveSettings())
+    search: SearchSettings = field(default_factory=SearchSettings)
+    refine: RefineSettings = field(default_factory=RefineSettings)
+    certification: CertificationSettings = field(default_factory=CertificationSettings)
+    polish: bool = True
+    max_restarts: int = 5
+    single_t_lower: float = 0.05
+    seeded_swarm: float = 0.5
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pso", _frozen_pso(dict(self.pso)))
+        _check("PlannerConfig", "max_restarts", self.max_restarts, 0, integer=True)
+        _check("PlannerConfig", "single_t_lower", self.single_t_lower, 0.0, strict=True)
+        _check("PlannerConfig", "seeded_swarm", self.seeded_swarm, 0.0)
+        if self.seeded_swarm > 1.0:
+            raise ValueError(f"PlannerConfig.seeded_swarm must be in [0, 1], got {self.seeded_swarm}")
+
+    def replace(self, **changes: Any) -> PlannerConfig:
+        """A copy with some fields replaced, e.g. ``config.replace(polish=False)``."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested data (for the plan JSON)."""
+        return {
+            "pso": {k: dataclasses.asdict(v) for k, v in self.pso.items()},
+            "objective": dataclasses.asdict(self.objective),
+            "search": dataclasses.asdict(self.search),
+            "refine": dataclasses.asdict(self.refine),
+            "certification": dataclasses.asdict(self.certification),
+            "polish": self.polish,
+            "max_restarts": self.max_restarts,
+            "single_t_lower": self.single_t_lower,
+            "seeded_swarm": self.seeded_swarm,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> PlannerConfig:
+        """Inverse of :meth:`to_dict` (missing sections take their defaults)."""
+        d = dict(d)
+        return cls(
+            pso=d.get("pso", {}),
+            objective=ObjectiveSettings(**d.get("objective", {})),
+            search=SearchSettings(**d.get("search", {})),
+            refine=RefineSettings(**d.get("refine", {})),
+            certification=CertificationSettings(**d.get("certification", {})),
+            polish=bool(d.get("polish", True)),
+            max_restarts=int(d.get("max_restarts", 5)),
+            single_t_lower=float(d.get("single_t_lower", 0.05)),
+            seeded_swarm=float(d.get("seeded_swarm", 0.5)),
+        )
