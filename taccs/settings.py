@@ -129,6 +129,8 @@ class SearchSettings:
         starts: local refinements run from the best screened candidates (distinct IK branch pairs first).
         starts_per_branch: at most this many of them per IK branch pair.
         screen_samples: path samples per segment of the screen's sampled clearance (not a certificate).
+        exact_samples: path samples per segment at which a start must also be clear for Coal's exact
+            distances (the envelope's DI may exceed the true distance by h/2).
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ).
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
@@ -141,6 +143,7 @@ class SearchSettings:
     starts: int = 12
     starts_per_branch: int = 2
     screen_samples: int = 9
+    exact_samples: int = 17
     constrained_per_basin: int = 3
     margin: float = 0.0005
 
@@ -148,6 +151,7 @@ class SearchSettings:
         for name in ("samples", "max_samples", "starts", "starts_per_branch", "constrained_per_basin"):
             _check("SearchSettings", name, getattr(self, name), 1, integer=True)
         _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
+        _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)
         if self.max_samples < self.samples:
             raise ValueError(

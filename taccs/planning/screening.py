@@ -36,6 +36,7 @@ __all__ = [
     "best_clear_combos",
     "branch_table",
     "combo_values",
+    "exact_clear",
     "sample_poses",
     "sampled_clear",
     "screen_starts",
@@ -279,7 +280,12 @@ def _starts_of(
             if not ok or len(kept) >= search.starts_per_branch:
                 continue
             # A second start of the same branch pair must come from elsewhere in the box.
-            if all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
+            if not all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
+                continue
+            # The envelope's DI may exceed the true distance by h/2: a start must be clear for Coal too, so
+            # that the refinements start inside the feasible set.
+            q = table.targets(np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES]))
+            if exact_clear(ws, q, search.exact_samples)[0]:
                 kept.append(int(r))
         width *= 2
     starts = [
@@ -346,6 +352,23 @@ def best_clear_combos(
         for r, c in zip(rows[ok][::-1], cols[ok][::-1], strict=True):
             combo[r], best[r] = c, values[r, c]
         width *= 2
+
+
+def exact_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
+    """Whether Coal's exact distance >= DI_thred at ``n_samples`` path samples of both segments, per target."""
+    thr = ws.problem.clearance_threshold
+    sigma = np.linspace(0.0, 1.0, n_samples)[1:]
+    (a0, a1), (b0, b1) = two_arm_segments(ws.problem.q_start, q_targets)
+    configs = np.concatenate(
+        [
+            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
+            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
+        ],
+        axis=1,
+    )
+    k, m = configs.shape[:2]
+    d = ws.reference.distance_batch(configs.reshape(k * m, -1)).distance.reshape(k, m)
+    return d.min(axis=1) >= thr
 
 
 def target_clear(ws: Workspace, q_targets: NDArray[np.float64]) -> NDArray[np.bool_]:
