@@ -1,7 +1,7 @@
 # TACCS example case 2 (Xu et al., Mathematics 12 (2024) 2245, Appendix B / Table A1, Table 4, Section 5):
 # the target structure and its obstacles stand on one side of the capsule, on a plane tilted 45 deg.
 # Numbers are the paper's, in mm and deg as published; converted to SI by taccs.load_case.
-# Project decisions where the paper is silent are marked "READING.md" (see /work/shared/paper/READING.md).
+# Project decisions where the paper is silent or wrong cite docs/decisions.md (by section name).
 name: case2
 description: >
   Case 2 of Xu et al. 2024: target box O9 on the capsule's side, obstacles O1-O4 and O9-O12 (Table A1).
@@ -66,7 +66,7 @@ obstacles:
       - [3580, 579.83, 410.12]
       - [3580, 692.97, 862.67]
       - [3820, 692.97, 862.67]
-      # CORRECTED (READING.md section 4): Table A1 prints vertex 7 as (3580, 862.67, 692.97), identical to
+      # CORRECTED (docs/decisions.md, Obstacle 10's vertex): Table A1 prints vertex 7 as (3580, 862.67, 692.97), identical to
       # vertex 8. The box is an extrusion along x from 3580 to 3820 (vertices 1-4 and 5-6 pair up that way),
       # so vertex 7 is vertex 8 moved to x = 3820, as vertex 3 is vertex 4 moved to x = 3820.
       # tests/data/case2_published_o10.yaml keeps the published row; the loader refuses it.
@@ -85,15 +85,15 @@ obstacles:
     radius: 150
     n_edges: 12
 
-# READING.md section 5 (not in the paper): the hull is a cylinder about the x axis; case 2's obstacles stand on the
+# docs/decisions.md, The capsule (not in the paper): the hull is a cylinder about the x axis; case 2's obstacles stand on the
 # plane 550 mm from the x axis, tilted 45 deg. R1 and R2 are mounted on it and are not checked against it.
 capsule:
   p1: [-3000, 0, 0]
   p2: [6000, 0, 0]
   radius: 550
 
-# Table A1 "Target point 2", kept as published (READING.md section 4: 78.3 mm from O9's top face).
-# Orientation (READING.md section 4): the tool axis points into the target surface, R = Rx(135 deg), so the
+# Table A1 "Target point 2", kept as published (docs/decisions.md, Other slips in the paper's text: 78.3 mm from O9's top face).
+# Orientation (docs/decisions.md, Target orientation): the tool axis points into the target surface, R = Rx(135 deg), so the
 # tool axis is -(0, 1, 1)/sqrt(2), normal to the capsule side at 45 deg.
 # rpy = [roll, pitch, yaw] means R = Rz(yaw) Ry(pitch) Rx(roll), the convention of Eq. 2.
 target:
@@ -105,7 +105,7 @@ start:
   q: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
 
 limits:
-  joint_lower: -180   # joint range D, not in the paper (READING.md section 6)
+  joint_lower: -180   # joint range D, not in the paper (docs/decisions.md, Joint ranges and limits)
   joint_upper: 180
   v_max: 120          # deg/s, every joint (Table 4)
   a_max: 200          # deg/s^2, every joint (Table 4)
@@ -120,13 +120,13 @@ bounds:
   beta: [-90, 90]
   gamma: [-180, 180]
 
-# Not in the paper (READING.md section 6): DI_thred, the envelope error epsilon, and the robot slice spacing, mm.
+# Not in the paper (docs/decisions.md, Thresholds): DI_thred, the envelope error epsilon, and the robot slice spacing, mm.
 distance:
   clearance_threshold: 50
   epsilon: 5
   slice_spacing: 50
 
-# Eqs. 8, 12, 13 as Table 4 computed them (READING.md section 6): energy = joint path length (rad),
+# Eqs. 8, 12, 13 as Table 4 computed them (docs/decisions.md, Energy term): energy = joint path length (rad),
 # w1 = w2 = 0.5 (time, energy), w' = 1.
 objective:
   energy: path
@@ -136,7 +136,7 @@ objective:
 
 # Section 5's best settings. phi: v_max of a variable = phi x its range. Stop when the best objective changed
 # by less than tol over patience successive iterations (tol in the objective's units), or after max_iter.
-# c1, c2 and max_iter are not in the paper (READING.md section 6).
+# c1, c2 and max_iter are not in the paper (docs/decisions.md, PSO defaults).
 pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}

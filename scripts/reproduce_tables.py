@@ -439,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
         TABLE4_COLUMNS,
         title="Table 4: least-F run of each method",
         notes="difference1 = |p_s - p_b| / p_s x 100 % (T, Path, F). Path is in rad (printed 'deg' in the "
-        "paper, READING.md section 6). *_mean columns: means over the runs.",
+        "paper, docs/decisions.md, Energy term). *_mean columns: means over the runs.",
     )
     _print_table4(t4)
 

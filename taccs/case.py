@@ -2,7 +2,7 @@
 
 A case file is YAML in the paper's units, stated in the file (``units: {length: mm, angle: deg, time: s}``);
 :func:`load_case` validates it and returns a frozen :class:`Case` in SI (m, rad, s). The shipped cases are
-``configs/case1.yaml`` and ``configs/case2.yaml`` (Table A1, Table 4 and READING.md sections 4-6).
+``configs/case1.yaml`` and ``configs/case2.yaml`` (Table A1, Table 4 and docs/decisions.md, Obstacle 10's vertex).
 
 Schema (every field required unless marked optional; lengths and angles in the file's units)::
 
@@ -14,7 +14,7 @@ Schema (every field required unless marked optional; lengths and angles in the f
       - {name: O1, kind: box, vertices: [[x, y, z], ...]}          # 8 vertices in Table A1's order, or
       - {name: P, kind: box, vertices: [...], faces: [[1, 2, 3], ...]}  # any convex polytope, 1-based loops
       - {name: O3, kind: cylinder, p1: [x, y, z], p2: [x, y, z], radius: r, n_edges: 12}  # n_edges optional
-    capsule: {p1: [x, y, z], p2: [x, y, z], radius: r}  # READING.md section 5
+    capsule: {p1: [x, y, z], p2: [x, y, z], radius: r}  # docs/decisions.md, The capsule
     target:
       position: [x, y, z]                               # frame 3 origin in frame 1
       rotation: {rpy: [roll, pitch, yaw]}               # R = Rz(yaw) Ry(pitch) Rx(roll), as Eq. 2, or
@@ -118,7 +118,7 @@ class Case:
         robot: the robot model from ``taccs.kinematics.robot.load_robot`` (``None`` if not loaded).
         robot_path: the URDF, absolute.
         obstacles: the obstacles (the capsule excluded).
-        capsule: the hull the robot is mounted on (READING.md section 5), a cylinder named ``"capsule"``.
+        capsule: the hull the robot is mounted on (docs/decisions.md, The capsule), a cylinder named ``"capsule"``.
         target: T_frame3_in_frame1, shape (4, 4) [m].
         q_start: start configuration, shape (12,) [rad].
         bounds: [min, max] of the layer-1 variables, shape (6, 2) [m, m, m, rad, rad, rad].

@@ -14,7 +14,7 @@ Tolerances (absolute, in m; the module constants):
   0.0043 mm. 0.02 mm is far below epsilon (5 mm).
 - ``CONVEXITY_TOL`` = 0.02 mm, for the same reason: how far a vertex may lie outside an edge or a face plane.
 - ``DUPLICATE_TOL`` = 0.001 mm: two vertices closer than this are one vertex (Table A1's obstacle 10 prints
-  vertex 7 identical to vertex 8; READING.md section 4).
+  vertex 7 identical to vertex 8; docs/decisions.md, Obstacle 10's vertex).
 
 The checks themselves (and the box face table) are the geometry layer's
 (:func:`taccs.geometry.primitives.validate_convex_polytope`, :data:`taccs.geometry.envelope.BOX_FACES`);

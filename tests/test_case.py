@@ -45,7 +45,7 @@ TABLE_A1_VERTICES = {
     ("O9", 3): (3150, 601.04, 388.91),
     ("O9", 8): (2850, 707.11, 494.97),
     ("O10", 5): (3580, 692.97, 862.67),
-    ("O10", 7): (3820, 862.67, 692.97),  # corrected (READING.md section 4)
+    ("O10", 7): (3820, 862.67, 692.97),  # corrected (docs/decisions.md, Obstacle 10's vertex)
     ("O10", 8): (3580, 862.67, 692.97),
 }
 TABLE_A1_CYLINDERS = {  # name: (p1, p2, radius), mm
@@ -139,12 +139,12 @@ def test_targets(cases):
     np.testing.assert_allclose(
         t2[:3, :3], Rotation.from_euler("x", 135, degrees=True).as_matrix(), atol=SI_TOL
     )
-    # READING.md section 4: the tool axis (z of frame 3) points into the capsule side at 45 deg
+    # docs/decisions.md, Target orientation: the tool axis (z of frame 3) points into the capsule side at 45 deg
     np.testing.assert_allclose(t2[:3, 2], -np.array([0, 1, 1]) / math.sqrt(2), atol=SI_TOL)
 
 
 def test_target_above_target_box(cases):
-    # READING.md section 4: case 1's point is 100 mm above O5's top, case 2's 78.3 mm from O9's top face
+    # docs/decisions.md, Other slips in the paper's text: case 1's point is 100 mm above O5's top, case 2's 78.3 mm from O9's top face
     for name, box, gap_mm in (("case1", "O5", 100.0), ("case2", "O9", 78.3)):
         case = cases[name]
         obs = case.obstacle(box)

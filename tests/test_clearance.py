@@ -34,7 +34,7 @@ URDF = ROOT / "urdf" / "taccs.urdf"
 EXACT_TOL = 1e-9
 #: Agreement of part poses with Pinocchio.
 POSE_TOL = 1e-12
-#: Table A1 / READING.md section 3: parts and the number of leading joints that move them.
+#: Table A1 / docs/decisions.md, Collision geometry: parts and the number of leading joints that move them.
 N_MOVING = {
     "R1": 0,
     "R2": 1,
@@ -276,7 +276,7 @@ def test_home_pair_is_r3_and_the_capsule(cases):
 
 @pytest.mark.parametrize("gap", [0.03, 0.2])
 def test_box_above_the_tool_is_named_and_at_the_gap(cases, gap):
-    top = 6.6805  # READING.md section 3: R22 ends at 6680.5 mm
+    top = 6.6805  # docs/decisions.md, Collision geometry: R22 ends at 6680.5 mm
     case = cases["case1"].with_settings(
         obstacles=(BoxObstacle.axis_aligned("Otop", (-0.2, -0.2, top + gap), (0.2, 0.2, top + 0.5)),)
     )

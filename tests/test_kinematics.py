@@ -1,4 +1,4 @@
-"""Screw kinematics and analytic IK against Pinocchio, READING.md's axis table and closed forms."""
+"""Screw kinematics and analytic IK against Pinocchio, the axis table of docs/decisions.md (Kinematic reading) and closed forms."""
 
 from __future__ import annotations
 
@@ -37,13 +37,13 @@ N_ROUND_TRIP = 2500
 N_SINGLE = 2000  # poses per arm and limit set: single-pose IK vs batched IK
 SINGLE_TOL = 1e-12  # rad: the two paths share every intermediate value; only atan2 may differ by an ulp
 
-# READING.md Section 2: (axis, height of a point on it [mm]) of J1-J6 at home, in frame 1.
+# docs/decisions.md, Kinematic reading: (axis, height of a point on it [mm]) of J1-J6 at home, in frame 1.
 Z, Y = (0.0, 0.0, 1.0), (0.0, 1.0, 0.0)
-READING_AXES = {
+DECISIONS_AXES = {
     "arm1": [(Z, 470), (Y, 1010), (Y, 2504), (Z, 2504), (Y, 3764), (Z, 3764)],
     "arm2": [(Z, 4516), (Y, 4816), (Y, 5646), (Z, 5646), (Y, 6346), (Z, 6346)],
 }
-READING_EE_HEIGHT = {"arm1": 4366.0, "arm2": 6680.5}
+DECISIONS_EE_HEIGHT = {"arm1": 4366.0, "arm2": 6680.5}
 
 
 @pytest.fixture(scope="module")
@@ -96,11 +96,11 @@ def _contains(solutions: np.ndarray, q: np.ndarray, tol: float = Q_TOL) -> bool:
 @pytest.mark.parametrize("arm", ["arm1", "arm2"])
 def test_screws_read_from_urdf_match_reading_table(robot, arm):
     a = getattr(robot, arm)
-    base = 0.0 if arm == "arm1" else READING_EE_HEIGHT["arm1"] / 1000.0
-    expected = np.array([revolute_screw(w, (0.0, 0.0, h / 1000.0 - base)) for w, h in READING_AXES[arm]])
+    base = 0.0 if arm == "arm1" else DECISIONS_EE_HEIGHT["arm1"] / 1000.0
+    expected = np.array([revolute_screw(w, (0.0, 0.0, h / 1000.0 - base)) for w, h in DECISIONS_AXES[arm]])
     np.testing.assert_allclose(a.screws, expected, atol=1e-12)
     home = np.eye(4)
-    home[2, 3] = (READING_EE_HEIGHT[arm] / 1000.0) - base
+    home[2, 3] = (DECISIONS_EE_HEIGHT[arm] / 1000.0) - base
     np.testing.assert_allclose(a.home, home, atol=1e-12)
     np.testing.assert_allclose(a.lower, -np.pi)
     np.testing.assert_allclose(a.upper, np.pi)

@@ -31,7 +31,7 @@ from taccs.obstacles import BoxObstacle, CylinderObstacle
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {name: ROOT / "configs" / f"{name}.yaml" for name in ("case1", "case2")}
-#: R22, the tool, ends at 6680.5 mm (READING.md section 3); radius 85 mm.
+#: R22, the tool, ends at 6680.5 mm (docs/decisions.md, Collision geometry); radius 85 mm.
 TOOL_TOP, TOOL_RADIUS = 6.6805, 0.085
 #: Accuracy of Coal's GJK/EPA distances [m] (observed errors ~1e-6 m on cylinders; margin 10x).
 COAL_TOL = 1e-5

@@ -1,4 +1,4 @@
-"""The URDFs are Table A1 and READING.md section 2, and are what the generator writes."""
+"""The URDFs are Table A1 and docs/decisions.md, Kinematic reading, and are what the generator writes."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[1]
 URDF = REPO / "urdf" / "taccs.urdf"
 TOL_M = 1e-9
 
-# READING.md section 2: joint axis and a point on it at home, frame 1, mm.
+# docs/decisions.md, Kinematic reading: joint axis and a point on it at home, frame 1, mm.
 AXES = {
     "arm1_joint1": ((0, 0, 1), (0, 0, 470)),
     "arm1_joint2": ((0, 1, 0), (0, 0, 1010)),
@@ -32,7 +32,7 @@ AXES = {
     "arm2_joint6": ((0, 0, 1), (0, 0, 6346)),
 }
 
-# READING.md section 3: the last joint that moves each part (None: fixed to the base).
+# docs/decisions.md, Collision geometry: the last joint that moves each part (None: fixed to the base).
 MOVED_BY = {
     "R1": None,
     "R2": "arm1_joint1",
@@ -139,7 +139,7 @@ def test_joint_axes_and_part_assignment_match_reading() -> None:
         assert local_axis is not None, (name, motion)
         np.testing.assert_allclose(placement.rotation @ np.array(local_axis), axis, atol=TOL_M)
         offset = placement.translation - np.array(point) / 1000.0
-        # The joint origin must lie on the axis through the READING.md point.
+        # The joint origin must lie on the axis through the docs/decisions.md point.
         assert np.linalg.norm(np.cross(offset, np.array(axis, dtype=float))) < TOL_M, name
     geometry = pin.buildGeomFromUrdf(model, str(URDF), pin.GeometryType.COLLISION)
     urdf = _urdf_parts()

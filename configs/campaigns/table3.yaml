@@ -2,7 +2,7 @@
 # The paper reports the mean / population std / c_v of the convergence (wall) time over the 30 runs.
 #   taccs campaign configs/campaigns/table3.yaml --workers 2 --out results/table3 [--best-known FILE]
 # Case files are relative to this file; every setting not overridden here is the case file's (Section 5's PSO
-# settings, READING.md defaults).
+# settings, docs/decisions.md defaults).
 format: taccs.campaign/1
 name: table3
 description: >

@@ -1,8 +1,8 @@
-"""The TACCS robot as the paper gives it: Table A1's parts and Table 2 / READING.md section 2's joint axes.
+"""The TACCS robot as the paper gives it: Table A1's parts and Table 2 / docs/decisions.md, Kinematic reading's joint axes.
 
 This module is the single source of truth of the robot description. The URDFs in ``urdf/`` are generated
 from it (``scripts/generate_urdf.py``); everything else reads the URDFs, never this table.
-Numbers are the paper's, in mm, exactly as published, except R22's end (6680.5 mm, READING.md section 3).
+Numbers are the paper's, in mm, exactly as published, except R22's end (6680.5 mm, docs/decisions.md, Collision geometry).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class BoxPart:
 Z = (0.0, 0.0, 1.0)
 Y = (0.0, 1.0, 0.0)
 
-#: Joints of arm 1 and arm 2 in chain order (READING.md section 2).
+#: Joints of arm 1 and arm 2 in chain order (docs/decisions.md, Kinematic reading).
 ARM1_JOINTS = (
     JointSpec("arm1_joint1", Z, (0, 0, 470), "arm1_link1"),
     JointSpec("arm1_joint2", Y, (0, 0, 1010), "arm1_link2"),
@@ -76,7 +76,7 @@ ARM2_JOINTS = (
 FRAME2_MM = (0.0, 0.0, 4366.0)
 FRAME3_MM = (0.0, 0.0, 6680.5)
 
-#: Table A1's robot parts R1..R22 on the links that move them (READING.md section 3).
+#: Table A1's robot parts R1..R22 on the links that move them (docs/decisions.md, Collision geometry).
 PARTS = (
     BoxPart("R1", "base", (-200, -200, 400), (200, 200, 470)),
     CylinderPart("R2", "arm1_link1", (0, 0, 470), (0, 0, 1010), 180),
@@ -102,7 +102,7 @@ PARTS = (
     CylinderPart("R22", "arm2_link6", (0, 0, 6496), (0, 0, 6680.5), 85),
 )
 
-#: Joint limits and rates (READING.md section 6); the paper gives no joint ranges, +-180 deg is the default.
+#: Joint limits and rates (docs/decisions.md, Joint ranges and limits); the paper gives no joint ranges, +-180 deg is the default.
 JOINT_LIMIT_DEG = 180.0
 VELOCITY_LIMIT_DEG_S = 120.0
 EFFORT_LIMIT_NM = 1000.0  # assumed: the paper gives no torque limits; URDF requires a value

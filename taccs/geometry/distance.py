@@ -26,7 +26,7 @@ second shape. ``fun_CP_pairs`` / ``fun_DP_pairs`` / ``fun_PP_pairs`` take a :cla
 pair is certainly farther than the cutoff).
 
 Note: containment is not collision here. A circle inside a closed polyhedron has a positive distance to every
-face; detecting that is the clearance module's job (READING.md section 7).
+face; detecting that is the clearance module's job (docs/decisions.md, The guarantee).
 """
 
 from __future__ import annotations

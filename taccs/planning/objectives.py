@@ -2,7 +2,7 @@
 
 The energy term of Eqs. 8, 12 and 13 is printed as a sum over joints of "integral of S(t) dt", which is not an
 energy (it depends on where the joint angles are measured from). Table 4 shows what the paper computed:
-F = T + Path with Path = sum over joints of |theta_E - theta_S| in rad (READING.md section 6).
+F = T + Path with Path = sum over joints of |theta_E - theta_S| in rad (docs/decisions.md, Energy term).
 The energy term is therefore pluggable, chosen by name from :data:`ENERGY_TERMS`:
 
 - ``"path"`` (default): sum_i |theta_E,i - theta_S,i| [rad]; independent of T, so the best T is the

@@ -75,7 +75,7 @@ TABLE4_PARAMETERS: tuple[tuple[str, str], ...] = (
 )
 
 #: Table 4 of the paper: case -> method -> parameter -> value (units of :data:`TABLE4_PARAMETERS`;
-#: Path is printed as "deg" in the paper but is in rad, READING.md section 6).
+#: Path is printed as "deg" in the paper but is in rad, docs/decisions.md, Energy term).
 PAPER_TABLE4: dict[str, dict[str, dict[str, float]]] = {
     case: {
         method: dict(zip((name for name, _ in TABLE4_PARAMETERS), values, strict=True))

@@ -2,8 +2,8 @@
 
 The distances are Coal's exact distances between the true shapes (the URDF's collision primitives, the
 obstacles' polytopes and cylinders, and the capsule), not the planner's envelope model: the viewer shows what
-the robot really clears. R1 and R2 are mounted on the capsule and are not checked against it (READING.md
-section 5). Self-distance between the arms is not drawn.
+the robot really clears. R1 and R2 are mounted on the capsule and are not checked against it
+(docs/decisions.md, The capsule). Self-distance between the arms is not drawn.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 
 from taccs.viz.robot_model import RobotDrawing, frame_z_along
 
-#: Parts mounted on the capsule, not checked against it (READING.md section 5).
+#: Parts mounted on the capsule, not checked against it (docs/decisions.md, The capsule).
 MOUNTED_ON_CAPSULE = ("R1", "R2")
 
 

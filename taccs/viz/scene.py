@@ -4,7 +4,7 @@ Scene tree (paths under ``/meshcat/taccs``; each can be hidden from meshcat's co
 
     robot/<R1..R22>              the URDF's collision primitives, coloured as in the URDF
     obstacles/<O..>              true obstacle shapes (polytopes, cylinders)
-    capsule                      the hull (READING.md section 5), translucent
+    capsule                      the hull (docs/decisions.md, The capsule), translucent
     envelope/obstacles/<O..>     circumscribed prisms (Section 3) and polytope edges, hidden at start
     envelope/capsule             the capsule's prism, hidden at start
     envelope/robot_slices/<R..>  circle slices of the robot cylinders (slice spacing), hidden at start

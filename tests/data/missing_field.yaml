@@ -2,7 +2,7 @@
 # TACCS example case 1 (Xu et al., Mathematics 12 (2024) 2245, Appendix B / Table A1, Table 4, Section 5):
 # the target structure and its obstacles stand on top of the capsule.
 # Numbers are the paper's, in mm and deg as published; converted to SI by taccs.load_case.
-# Project decisions where the paper is silent are marked "READING.md" (see /work/shared/paper/READING.md).
+# Project decisions where the paper is silent or wrong cite docs/decisions.md (by section name).
 name: case1
 description: >
   Case 1 of Xu et al. 2024: target box O5 on top of the capsule, obstacles O1-O8 (Table A1).
@@ -81,14 +81,14 @@ obstacles:
     radius: 150
     n_edges: 12
 
-# READING.md section 5 (not in the paper): the hull is a cylinder about the x axis; case 1's obstacles start
+# docs/decisions.md, The capsule (not in the paper): the hull is a cylinder about the x axis; case 1's obstacles start
 # at z = 550 on top of it. R1 and R2 are mounted on it and are not checked against it.
 capsule:
   p1: [-3000, 0, 0]
   p2: [6000, 0, 0]
   radius: 550
 
-# Table A1 "Target point 1". Orientation (READING.md section 4): the paper's "same as the initial state" would
+# Table A1 "Target point 1". Orientation (docs/decisions.md, Target orientation): the paper's "same as the initial state" would
 # put the last link inside O5, so the tool axis points into the target surface: R = Rx(180 deg), tool along -z.
 # rpy = [roll, pitch, yaw] means R = Rz(yaw) Ry(pitch) Rx(roll), the convention of Eq. 2.
 target:
@@ -100,7 +100,7 @@ start:
   q: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
 
 limits:
-  joint_lower: -180   # joint range D, not in the paper (READING.md section 6)
+  joint_lower: -180   # joint range D, not in the paper (docs/decisions.md, Joint ranges and limits)
   joint_upper: 180
   v_max: 120          # deg/s, every joint (Table 4)
   a_max: 200          # deg/s^2, every joint (Table 4)
@@ -115,13 +115,13 @@ bounds:
   beta: [-90, 90]
   gamma: [-180, 180]
 
-# Not in the paper (READING.md section 6): DI_thred, the envelope error epsilon, and the robot slice spacing, mm.
+# Not in the paper (docs/decisions.md, Thresholds): DI_thred, the envelope error epsilon, and the robot slice spacing, mm.
 distance:
   clearance_threshold: 50
   epsilon: 5
   slice_spacing: 50
 
-# Eqs. 8, 12, 13 as Table 4 computed them (READING.md section 6): energy = joint path length (rad),
+# Eqs. 8, 12, 13 as Table 4 computed them (docs/decisions.md, Energy term): energy = joint path length (rad),
 # w1 = w2 = 0.5 (time, energy), w' = 1.
 objective:
   energy: path
@@ -131,7 +131,7 @@ objective:
 
 # Section 5's best settings. phi: v_max of a variable = phi x its range. Stop when the best objective changed
 # by less than tol over patience successive iterations (tol in the objective's units), or after max_iter.
-# c1, c2 and max_iter are not in the paper (READING.md section 6).
+# c1, c2 and max_iter are not in the paper (docs/decisions.md, PSO defaults).
 pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
