@@ -2,7 +2,8 @@
 
 A case file is YAML in the paper's units, stated in the file (``units: {length: mm, angle: deg, time: s}``);
 :func:`load_case` validates it and returns a frozen :class:`Case` in SI (m, rad, s). The shipped cases are
-``configs/case1.yaml`` and ``configs/case2.yaml`` (Table A1, Table 4 and docs/decisions.md, Obstacle 10's vertex).
+``configs/case1.yaml`` and ``configs/case2.yaml`` (Table A1, Table 4 and the
+decisions of docs/decisions.md).
 
 Schema (every field required unless marked optional; lengths and angles in the file's units)::
 
@@ -118,7 +119,8 @@ class Case:
         robot: the robot model from ``taccs.kinematics.robot.load_robot`` (``None`` if not loaded).
         robot_path: the URDF, absolute.
         obstacles: the obstacles (the capsule excluded).
-        capsule: the hull the robot is mounted on (docs/decisions.md, The capsule), a cylinder named ``"capsule"``.
+        capsule: the hull the robot is mounted on (docs/decisions.md, The capsule), a cylinder named
+        ``"capsule"``.
         target: T_frame3_in_frame1, shape (4, 4) [m].
         q_start: start configuration, shape (12,) [rad].
         bounds: [min, max] of the layer-1 variables, shape (6, 2) [m, m, m, rad, rad, rad].

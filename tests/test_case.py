@@ -139,12 +139,14 @@ def test_targets(cases):
     np.testing.assert_allclose(
         t2[:3, :3], Rotation.from_euler("x", 135, degrees=True).as_matrix(), atol=SI_TOL
     )
-    # docs/decisions.md, Target orientation: the tool axis (z of frame 3) points into the capsule side at 45 deg
+    # docs/decisions.md, Target orientation: the tool axis (z of frame 3) points into the capsule side at
+    # 45 deg
     np.testing.assert_allclose(t2[:3, 2], -np.array([0, 1, 1]) / math.sqrt(2), atol=SI_TOL)
 
 
 def test_target_above_target_box(cases):
-    # docs/decisions.md, Other slips in the paper's text: case 1's point is 100 mm above O5's top, case 2's 78.3 mm from O9's top face
+    # docs/decisions.md, Other slips in the paper's text: case 1's point is 100 mm above O5's top, case 2's
+    # 78.3 mm from O9's top face
     for name, box, gap_mm in (("case1", "O5", 100.0), ("case2", "O9", 78.3)):
         case = cases[name]
         obs = case.obstacle(box)

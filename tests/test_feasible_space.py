@@ -98,7 +98,8 @@ def test_samples_are_seeded_and_inside_the_sampling_box(case1):
 
 
 def test_reach_radius_of_arm1_matches_table_a1(case1):
-    """Shoulder (0, 0, 1010) mm; reach l3 + l4 + l5 + l6 = 1494 + 1260 + 602 mm (docs/decisions.md, Kinematic reading)."""
+    """Shoulder (0, 0, 1010) mm; reach l3 + l4 + l5 + l6 = 1494 + 1260 + 602 mm (docs/decisions.md,
+    Kinematic reading)."""
     centre, radius = reach_radius(case1.robot.arm1.geometry)
     np.testing.assert_allclose(centre, [0.0, 0.0, 1.010], atol=1e-9)
     assert radius == pytest.approx(1.494 + 1.260 + 0.602, abs=1e-9)

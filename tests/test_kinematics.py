@@ -1,4 +1,5 @@
-"""Screw kinematics and analytic IK against Pinocchio, the axis table of docs/decisions.md (Kinematic reading) and closed forms."""
+"""Screw kinematics and analytic IK against Pinocchio, the axis table of docs/decisions.md (Kinematic
+reading) and closed forms."""
 
 from __future__ import annotations
 

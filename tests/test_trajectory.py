@@ -160,7 +160,8 @@ def test_min_duration_makes_a_limit_exactly_active():
 
 
 def test_min_duration_closed_form_example():
-    # A 95 deg stroke (docs/decisions.md, Energy term): velocity limit 120 deg/s gives 15*95/(8*120) s, acceleration
+    # A 95 deg stroke (docs/decisions.md, Energy term): velocity limit 120 deg/s gives 15*95/(8*120) s,
+    # acceleration
     # limit 200 deg/s^2 gives sqrt(10*95/(sqrt(3)*200)) s; the larger wins.
     d = np.radians(95.0)
     expected = max(15 * 95 / (8 * 120), np.sqrt(10 * 95 / (np.sqrt(3) * 200)))

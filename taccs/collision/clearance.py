@@ -3,10 +3,12 @@
 ``DI = min { fun_CP(rho_i, tau_k), fun_PP(zeta_j, tau_k) }`` (Eq. 6): the least distance between the robot's
 circle slices / end discs / box faces (:mod:`taccs.collision.robot_envelope`) and the obstacles' faces
 (:mod:`taccs.collision.scene`), over every robot part x obstacle pair except R1 and R2 x capsule (they are
-mounted on it, docs/decisions.md, The capsule). Containment counts as collision (distance 0): a robot element whose
+mounted on it, docs/decisions.md, The capsule). Containment counts as collision (distance 0): a robot
+element whose
 centre lies inside an obstacle polytope, or an obstacle vertex inside a robot part.
 
-Certified lower bound (docs/decisions.md, The guarantee). Let C be a robot cylinder with actual slice spacing h, O a
+Certified lower bound (docs/decisions.md, The guarantee). Let C be a robot cylinder with actual slice
+spacing h, O a
 convex obstacle and P its envelope (O itself for a box, the circumscribed prism for a cylinder, so O is inside
 P). Let x in C and y in O be a closest pair of the true shapes, d_true = |x - y|.
 
@@ -342,7 +344,8 @@ def swept_bound(case) -> NDArray[np.float64]:
     Along a joint-space segment from q_a to q_b, a robot point moves by at most ``sum_j |q_b,j - q_a,j| r_j``
     (its speed is ``|sum_j qdot_j a_j x (x - o_j)| <= sum_j |qdot_j| r_j``). With lower bounds ``d_a``,
     ``d_b`` of the clearance at the two ends, the clearance anywhere in between is at least
-    ``(d_a + d_b - sum_j |dq_j| r_j) / 2`` (docs/decisions.md, The guarantee: a claim must hold between the samples).
+    ``(d_a + d_b - sum_j |dq_j| r_j) / 2`` (docs/decisions.md, The guarantee: a claim must hold between the
+    samples).
 
     r_j is built from invariants of the chain: the distance of the next joint's axis point from axis j, the
     distances between successive joint origins (each pair fixed in one link), and the farthest point of each

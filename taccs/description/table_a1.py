@@ -1,8 +1,10 @@
-"""The TACCS robot as the paper gives it: Table A1's parts and Table 2 / docs/decisions.md, Kinematic reading's joint axes.
+"""The TACCS robot as the paper gives it: Table A1's parts and Table 2 / docs/decisions.md, Kinematic
+reading's joint axes.
 
 This module is the single source of truth of the robot description. The URDFs in ``urdf/`` are generated
 from it (``scripts/generate_urdf.py``); everything else reads the URDFs, never this table.
-Numbers are the paper's, in mm, exactly as published, except R22's end (6680.5 mm, docs/decisions.md, Collision geometry).
+Numbers are the paper's, in mm, exactly as published, except R22's end (6680.5 mm, docs/decisions.md,
+Collision geometry).
 """
 
 from __future__ import annotations
@@ -102,7 +104,8 @@ PARTS = (
     CylinderPart("R22", "arm2_link6", (0, 0, 6496), (0, 0, 6680.5), 85),
 )
 
-#: Joint limits and rates (docs/decisions.md, Joint ranges and limits); the paper gives no joint ranges, +-180 deg is the default.
+#: Joint limits and rates (docs/decisions.md, Joint ranges and limits); the paper gives no joint ranges,
+#: +-180 deg is the default.
 JOINT_LIMIT_DEG = 180.0
 VELOCITY_LIMIT_DEG_S = 120.0
 EFFORT_LIMIT_NM = 1000.0  # assumed: the paper gives no torque limits; URDF requires a value

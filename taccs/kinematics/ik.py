@@ -1,7 +1,8 @@
 """Analytic screw-based inverse kinematics of one TACCS arm (Section 2), vectorised over poses.
 
 The arm family: J1 intersects J2 at the shoulder point ``r`` and is perpendicular to it; J2 || J3; J4, J5, J6
-meet at the wrist centre ``p_w`` (a spherical wrist) with J4 _|_ J5. The arms of docs/decisions.md (Kinematic reading) are z-y-y-z-y-z.
+meet at the wrist centre ``p_w`` (a spherical wrist) with J4 _|_ J5. The arms of docs/decisions.md
+(Kinematic reading) are z-y-y-z-y-z.
 The solution is derived from the geometry of the screw axes, not from the printed Eq. 5 (which carries
 typos, see docs/decisions.md, Kinematic reading):
 

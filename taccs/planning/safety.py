@@ -1,7 +1,8 @@
 """Safety of a returned motion: clearance certified for the true shapes and the whole motion (issue 4 item 7).
 
 The paper checks the clearance DI(t) at sampled times with a distance model that can over-estimate the true
-distance (docs/decisions.md, The guarantee). A plan returned by :func:`taccs.plan` instead carries a *certificate*:
+distance (docs/decisions.md, The guarantee). A plan returned by :func:`taccs.plan` instead carries a
+*certificate*:
 
 * **Certified lower bound at a configuration.** ``taccs.collision.clearance.min_distance_batch`` gives
   ``lower_bound(q)``, never above the true distance between the true robot shapes and the true obstacles.
