@@ -1,4 +1,4 @@
-"""Regenerate the TACCS URDFs in ``urdf/`` from ``taccs/description/table_a1.py`` (Table A1 of the paper).
+"""Regenerate the TACCS URDFs in ``taccs/data/urdf/`` (``urdf/`` links there) from ``taccs/description/table_a1.py`` (Table A1 of the paper).
 
 The checked-in URDFs must equal this script's output; ``tests/test_urdf.py`` checks it.
 """
@@ -8,14 +8,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from taccs.data import URDF_DIR
 from taccs.description.urdf import write_urdfs
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", type=Path, default=REPO / "urdf", help="output folder (default: urdf/)")
+    parser.add_argument("--out", type=Path, default=URDF_DIR, help="output folder (default: taccs/data/urdf/)")
     args = parser.parse_args()
     for path in write_urdfs(args.out):
         print(f"wrote {path}")

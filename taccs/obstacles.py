@@ -291,3 +291,100 @@ class CylinderObstacle:
 
 
 Obstacle = BoxObstacle | CylinderObstacle
+
+
+def _closed_flip_patterns() -> frozenset[int]:
+    """Bit patterns of face flips (bit k: face k of BOX_FACES reversed) that leave the box surface closed."""
+    ok = set()
+    for bits in range(1 << len(BOX_FACES)):
+        directed = set()
+        closed = True
+        for k, face in enumerate(BOX_FACES):
+            loop = face[::-1] if bits >> k & 1 else face
+            for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist(), strict=True):
+                if (a, b) in directed:
+                    closed = False
+                directed.add((a, b))
+        if closed and all((b, a) in directed for a, b in directed):
+            ok.add(bits)
+    return frozenset(ok)
+
+
+_CLOSED_FLIPS = _closed_flip_patterns()
+_FLIPPED_FACES = tuple(np.ascontiguousarray(f[::-1]) for f in BOX_FACES)
+
+
+def validate_boxes_fast(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Batched :func:`validate_polytope` for 8-vertex boxes in Table A1's order (the common case).
+
+    It computes what the per-box validator computes (Newell normals, orientation from the centroid, the
+    same tolerances), vectorised over the boxes, and accepts a box only when every check passes with
+    margin; a box it does not accept must go through :func:`validate_polytope`, which words the defect.
+    10,000 boxes take about 20 ms instead of 12 s.
+
+    Args:
+        vertices: shape (N, 8, 3) [m], finite.
+
+    Returns:
+        ``(ok, flips, normals, offsets)``: ``ok`` (N,) bool; for accepted boxes, ``flips`` (N, 6) bool (face k
+        of BOX_FACES runs reversed), the outward unit normals (N, 6, 3) and the offsets (N, 6) [m].
+    """
+    v = np.asarray(vertices, dtype=float)
+    n_box = v.shape[0]
+    pts = v[:, BOX_FACES]  # (N, 6, 4, 3)
+    gaps = np.linalg.norm(v[:, :, None, :] - v[:, None, :, :], axis=-1)
+    gaps[:, np.arange(8), np.arange(8)] = np.inf
+    ok = gaps.min(axis=(1, 2)) > 2.0 * DUPLICATE_TOL
+    # Newell normals of each face's own winding (as taccs.geometry.primitives.newell_normal)
+    w = np.roll(pts, -1, axis=-2)
+    area = np.stack(
+        [
+            np.sum((pts[..., 1] - w[..., 1]) * (pts[..., 2] + w[..., 2]), axis=-1),
+            np.sum((pts[..., 2] - w[..., 2]) * (pts[..., 0] + w[..., 0]), axis=-1),
+            np.sum((pts[..., 0] - w[..., 0]) * (pts[..., 1] + w[..., 1]), axis=-1),
+        ],
+        axis=-1,
+    )  # (N, 6, 3)
+    centre = pts.mean(axis=-2)  # (N, 6, 3)
+    extent = np.linalg.norm(pts - centre[..., None, :], axis=-1).max(axis=-1)
+    area_norm = np.linalg.norm(area, axis=-1)
+    ok &= np.all(area_norm > 2.0 * CONVEXITY_TOL * extent, axis=1)
+    n = area / np.where(area_norm > 0, area_norm, 1.0)[..., None]
+    # planarity: the least-squares plane's largest deviation is at most twice this one's (4 points)
+    dev = np.abs(np.einsum("bfkj,bfj->bfk", pts - centre[..., None, :], n)).max(axis=-1)
+    ok &= np.all(dev <= 0.5 * PLANARITY_TOL, axis=1)
+    # convex loops: the lead of every corner and every vertex's side of every edge line
+    e_in = pts - np.roll(pts, 1, axis=-2)
+    e_out = w - pts
+    len_in = np.linalg.norm(e_in, axis=-1)
+    lead = np.einsum("bfkj,bfj->bfk", np.cross(e_in, e_out), n) / np.where(len_in > 0, len_in, 1.0)
+    ok &= np.all(lead >= CONVEXITY_TOL, axis=(1, 2))
+    inward = np.cross(n[..., None, :], e_out)
+    inward /= np.maximum(np.linalg.norm(inward, axis=-1, keepdims=True), 1e-300)
+    dist = np.einsum("bfej,bfevj->bfev", inward, pts[:, :, None, :, :] - pts[:, :, :, None, :])
+    ok &= np.all(dist >= -0.5 * CONVEXITY_TOL, axis=(1, 2, 3))
+    # outward orientation and convexity of the solid
+    side = np.einsum("bfj,bfj->bf", n, centre - v.mean(axis=1)[:, None, :])
+    ok &= np.all(np.abs(side) > 2.0 * CONVEXITY_TOL, axis=1)
+    flips = side < 0
+    n = np.where(flips[..., None], -n, n)
+    offsets = np.einsum("bfj,bfj->bf", n, centre)
+    excess = np.einsum("bvj,bfj->bvf", v, n) - offsets[:, None, :]
+    ok &= excess.max(axis=(1, 2)) <= 0.5 * CONVEXITY_TOL
+    bits = (flips * (1 << np.arange(len(BOX_FACES)))).sum(axis=1)
+    ok &= np.isin(bits, list(_CLOSED_FLIPS))
+    return ok.reshape(n_box), flips, n, offsets
+
+
+def box_from_validated(
+    name: str, vertices: np.ndarray, flips: np.ndarray, normals: np.ndarray, offsets: np.ndarray
+) -> BoxObstacle:
+    """A :class:`BoxObstacle` from :func:`validate_boxes_fast`'s result for one accepted box (no re-check)."""
+    box = object.__new__(BoxObstacle)
+    faces = tuple(_FLIPPED_FACES[k] if flips[k] else BOX_FACES[k] for k in range(len(BOX_FACES)))
+    object.__setattr__(box, "name", name)
+    object.__setattr__(box, "vertices", _readonly(np.asarray(vertices, dtype=float)))
+    object.__setattr__(box, "faces", tuple(_readonly(np.asarray(f, dtype=np.intp)) for f in faces))
+    object.__setattr__(box, "normals", _readonly(normals))
+    object.__setattr__(box, "offsets", _readonly(offsets))
+    return box

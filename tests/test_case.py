@@ -188,7 +188,7 @@ def test_limits_and_settings(cases):
         }
         assert isinstance(case.pso["layer1"]["n_particles"], int)
         assert case.robot is None
-        assert case.robot_path == ROOT / "urdf" / "taccs.urdf"
+        assert case.robot_path == (ROOT / "urdf" / "taccs.urdf").resolve()  # urdf/ links to taccs/data/urdf
 
 
 # ---------------------------------------------------------------- polytope geometry
@@ -639,7 +639,7 @@ def test_loads_robot_from_urdf():
     case = load_case(CASE1)
     assert case.robot is not None
     assert isinstance(case.robot, robot_mod.Robot)
-    assert Path(case.robot.urdf_path) == case.robot_path == ROOT / "urdf" / "taccs.urdf"
+    assert Path(case.robot.urdf_path) == case.robot_path == (ROOT / "urdf" / "taccs.urdf").resolve()
     assert len(case.robot.joint_names) == case.q_start.shape[0] == 12
 
 

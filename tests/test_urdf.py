@@ -13,7 +13,8 @@ import yourdfpy
 from taccs.description.urdf import URDF_FILES, generate_urdfs
 
 REPO = Path(__file__).resolve().parents[1]
-URDF = REPO / "urdf" / "taccs.urdf"
+URDF_DIR = REPO / "taccs" / "data" / "urdf"  # shipped as package data; urdf/ links here
+URDF = URDF_DIR / "taccs.urdf"
 TOL_M = 1e-9
 
 # docs/decisions.md, Kinematic reading: joint axis and a point on it at home, frame 1, mm.
@@ -99,7 +100,7 @@ def test_checked_in_urdfs_are_generated() -> None:
     generated = generate_urdfs()
     assert set(generated) == set(URDF_FILES)
     for name, text in generated.items():
-        assert (REPO / "urdf" / name).read_text() == text, f"urdf/{name} is stale: rerun the generator"
+        assert (URDF_DIR / name).read_text() == text, f"urdf/{name} is stale: rerun the generator"
 
 
 def test_collision_geometry_is_table_a1() -> None:
@@ -153,7 +154,7 @@ def test_joint_axes_and_part_assignment_match_reading() -> None:
 
 @pytest.mark.parametrize("name", ["arm1.urdf", "arm2.urdf", "docking_link.urdf"])
 def test_parts_load_alone(name: str) -> None:
-    model = pin.buildModelFromUrdf(str(REPO / "urdf" / name))
+    model = pin.buildModelFromUrdf(str(URDF_DIR / name))
     assert model.nq == (0 if name == "docking_link.urdf" else 6)
     if name == "arm2.urdf":
         data = model.createData()

@@ -1,8 +1,7 @@
 """The TACCS robot: both arms loaded from the URDF with Pinocchio, screw FK / analytic IK (Eqs. 1-5, 7).
 
-Frames (docs/decisions.md, Units and frames): frame 1 = ``base`` (system base, base of arm 1); frame 2 =
-``arm1_ee`` (end of
-arm 1, base of arm 2); frame 3 = ``arm2_ee`` (end of arm 2, the task frame). ``T_b_in_a`` is the pose of frame
+Frames (docs/decisions.md, Units and frames): frame 1 = ``base`` (system base, base of arm 1);
+frame 2 = ``arm1_ee`` (end of arm 1, base of arm 2); frame 3 = ``arm2_ee`` (end of arm 2, the task frame). ``T_b_in_a`` is the pose of frame
 ``b`` in frame ``a``. Screw axes are ``[w; v]`` (Pinocchio's twists are ``[v; w]``, see
 :mod:`taccs.kinematics.screws`). The screw axes and home poses are read from the Pinocchio model at ``q = 0``,
 not typed in a second time.
@@ -18,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from taccs.data import urdf_path
 from taccs.errors import RobotDescriptionError
 from taccs.kinematics import _scalar_ik
 from taccs.kinematics.ik import (
@@ -30,8 +30,8 @@ from taccs.kinematics.ik import (
 )
 from taccs.kinematics.screws import check_transform, poe_fk, twist_from_pinocchio
 
-#: The URDF shipped with the repository (``<repo>/urdf/taccs.urdf``).
-DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "taccs.urdf"
+#: The URDF shipped inside the package (``taccs/data/urdf/taccs.urdf``; ``urdf/taccs.urdf`` in a clone).
+DEFAULT_URDF = urdf_path("taccs.urdf")
 
 #: Joint names of each arm, in chain order.
 ARM1_JOINTS = tuple(f"arm1_joint{i}" for i in range(1, 7))
@@ -387,7 +387,7 @@ class Robot:
 
 
 def load_robot(path: str | Path | None = None) -> Robot:
-    """Load the TACCS from a URDF (default ``<repo>/urdf/taccs.urdf``) with Pinocchio.
+    """Load the TACCS from a URDF (default: the shipped ``taccs/data/urdf/taccs.urdf``) with Pinocchio.
 
     Args:
         path: URDF file; ``None`` for :data:`DEFAULT_URDF`.

@@ -14,12 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from taccs.data import urdf_path
 from taccs.errors import RobotDescriptionError
 
-#: Repository root; the default URDF lives below it.
+#: Repository root (of a clone; after a plain install, the folder holding the package).
 REPO_ROOT = Path(__file__).resolve().parents[2]
-#: The TACCS URDF the viewers draw unless told otherwise.
-DEFAULT_URDF = REPO_ROOT / "urdf" / "taccs.urdf"
+#: The TACCS URDF the viewers draw unless told otherwise (shipped inside the package).
+DEFAULT_URDF = urdf_path("taccs.urdf")
 #: Frame 2 (end effector of arm 1) and frame 3 (end effector of arm 2) in the URDF.
 FRAME2 = "arm1_ee"
 FRAME3 = "arm2_ee"
