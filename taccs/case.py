@@ -474,7 +474,15 @@ def _mapping(
     return value
 
 
+#: Integers beyond this are refused before any conversion (float() of a 400-digit integer overflows).
+_MAX_INT = 2**63
+
+
 def _number(ctx: _Context, value: Any, field: str) -> float:
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > _MAX_INT:
+        ctx.fail(
+            f"must be a finite number of sensible size, got an integer of {value.bit_length()} bits", field
+        )
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         hint = ""
         if isinstance(value, str):
@@ -490,6 +498,8 @@ def _number(ctx: _Context, value: Any, field: str) -> float:
 def _integer(ctx: _Context, value: Any, field: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         ctx.fail(f"must be an integer, got {_short(value)}", field=field)
+    if abs(value) > _MAX_INT:
+        ctx.fail(f"must be an integer of sensible size, got one of {value.bit_length()} bits", field=field)
     return int(value)
 
 

@@ -56,10 +56,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from taccs.case import (
     ANGLE_UNITS,
+    INPUT_LIMITS,
     LENGTH_UNITS,
     N_JOINTS,
     OBJECTIVE_KEYS,
@@ -67,7 +66,10 @@ from taccs.case import (
     PSO_LAYERS,
     TIME_UNITS,
     VARIABLE_NAMES,
+    YamlInputError,
+    read_yaml,
 )
+from taccs.data import find_spec
 from taccs.errors import TaccsError
 
 __all__ = [
@@ -114,6 +116,11 @@ OVERRIDE_KEYS: tuple[str, ...] = (
     *(f"bounds.{var}" for var in VARIABLE_NAMES),
     *_FEASIBLE_KEYS,
 )
+
+#: Most seeds and runs a spec may ask for: beyond this a typing slip (count: 1e9) would fill the memory
+#: with run records before the first run starts.
+MAX_SEEDS = 100_000
+MAX_RUNS = 1_000_000
 
 _TOP_REQUIRED = ("name", "units", "cases", "methods", "seeds")
 _TOP_OPTIONAL = ("description", "overrides", "grid", "best_known", "format")
@@ -236,11 +243,28 @@ def canonical_key(key: str, path: str | Path | None = None) -> str:
 
 
 def _number(value: Any, key: str, path: Any, integer: bool = False) -> float:
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 2**63:
+        raise CampaignSpecError(
+            f"must be a number of sensible size, got {value.bit_length()} bits", path, key
+        )
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise CampaignSpecError(f"must be a finite number, got {value!r}", path, field=key)
     if integer and int(value) != value:
         raise CampaignSpecError(f"must be an integer, got {value!r}", path, field=key)
     return int(value) if integer else float(value)
+
+
+def _bounded(value: float, limit: str, key: str, path: Any, scale: float, unit: str) -> None:
+    """Refuse an SI value outside ``taccs.case.INPUT_LIMITS[limit]`` (the message in the spec's units)."""
+    lim = INPUT_LIMITS[limit]
+    low_ok = value >= lim.lower if lim.lower_inclusive else value > lim.lower
+    if not (low_ok and value <= lim.upper):
+        raise CampaignSpecError(
+            f"must lie in [{lim.lower / scale:g}, {lim.upper / scale:g}] {unit}, got {value / scale:g} "
+            f"{unit} (bounded because {lim.why})",
+            path,
+            field=key,
+        )
 
 
 def _per_joint(value: Any, factor: float, key: str, path: Any) -> float | list[float]:
@@ -278,8 +302,11 @@ def convert_overrides(
         if key in out:
             raise CampaignSpecError(f"given twice (as {raw_key!r} and another alias)", path, field=key)
         if key.startswith("pso."):
-            integer = PSO_KEYS[key.split(".")[2]][0] is int
+            name = key.split(".")[2]
+            integer = PSO_KEYS[name][0] is int
             out[key] = _number(value, key, path, integer=integer)
+            if name in INPUT_LIMITS:
+                _bounded(out[key], name, key, path, 1.0, "")
         elif key == "objective.energy":
             if not isinstance(value, str):
                 raise CampaignSpecError(f"must be an energy term's name, got {value!r}", path, field=key)
@@ -288,6 +315,7 @@ def convert_overrides(
             out[key] = _number(value, key, path)
         elif key in _LENGTH_KEYS:
             out[key] = _number(value, key, path) * length
+            _bounded(out[key], key.split(".")[1], key, path, length, units["length"])
         elif key == "limits.T_max":
             out[key] = _number(value, key, path) * time
         elif key == "limits.v_max":
@@ -337,11 +365,21 @@ def _seeds(raw: Any, path: Any) -> tuple[int, ...]:
             )
         start = _number(raw["start"], "seeds.start", path, integer=True)
         count = _number(raw["count"], "seeds.count", path, integer=True)
-        if count < 1:
-            _fail(f"must be >= 1, got {count}", path, "seeds.count")
+        if not 1 <= count <= MAX_SEEDS:
+            _fail(
+                f"must lie in [1, {MAX_SEEDS}] (each seed is a run record in memory), got {count}",
+                path,
+                "seeds.count",
+            )
+        if start < 0:
+            _fail(f"must be >= 0, got {start}", path, "seeds.start")
         seeds = tuple(range(int(start), int(start) + int(count)))
     elif isinstance(raw, list) and raw:
-        seeds = tuple(int(_number(s, "seeds", path, integer=True)) for s in raw)
+        if len(raw) > MAX_SEEDS:
+            _fail(f"at most {MAX_SEEDS} seeds, got {len(raw)}", path, "seeds")
+        seeds = tuple(int(_number(s, f"seeds[{i}]", path, integer=True)) for i, s in enumerate(raw))
+        if any(s < 0 for s in seeds):
+            _fail(f"seeds must be >= 0, got {min(seeds)}", path, "seeds")
     else:
         _fail(f"must be a non-empty list of integers or {{start: .., count: ..}}, got {raw!r}", path, "seeds")
     if len(set(seeds)) != len(seeds):
@@ -354,7 +392,7 @@ def _units(raw: Any, path: Any) -> dict[str, str]:
     if not isinstance(raw, Mapping) or set(raw) != set(known):
         _fail(f"must be {{length: .., angle: .., time: ..}}, got {raw!r}", path, "units")
     for kind, table in known.items():
-        if raw[kind] not in table:
+        if not isinstance(raw[kind], str) or raw[kind] not in table:
             _fail(f"unknown {kind} unit {raw[kind]!r}; known: {', '.join(table)}", path, f"units.{kind}")
     return {k: str(raw[k]) for k in known}
 
@@ -378,13 +416,15 @@ def load_spec(source: str | Path | Mapping[str, Any], *, base: str | Path | None
     if isinstance(source, Mapping):
         raw: Any = source
     else:
-        path = Path(source)
+        if not isinstance(source, str | Path):
+            raise CampaignSpecError(
+                f"a campaign spec is a file, a shipped spec's name or a mapping, got {source!r}"
+            )
+        path = find_spec(source)
         try:
-            raw = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise CampaignSpecError(f"cannot read the campaign spec: {exc.strerror or exc}", path) from exc
-        except yaml.YAMLError as exc:
-            raise CampaignSpecError(f"not valid YAML: {exc}", path) from exc
+            raw = read_yaml(path, "campaign spec")
+        except YamlInputError as exc:
+            raise CampaignSpecError(exc.message, path, exc.field) from None
     root = Path(base) if base is not None else (path.parent if path is not None else Path.cwd())
     if not isinstance(raw, Mapping):
         _fail(f"must be a mapping, got {type(raw).__name__}", path)
@@ -405,7 +445,9 @@ def load_spec(source: str | Path | Mapping[str, Any], *, base: str | Path | None
         _fail(f"must be a non-empty list of case files, got {raw['cases']!r}", path, "cases")
     cases = []
     for i, c in enumerate(raw["cases"]):
-        p = (root / str(c)).resolve()
+        if not isinstance(c, str) or not c or "\x00" in c:
+            _fail(f"must be the path of a case file, got {c!r}", path, f"cases[{i}]")
+        p = (root / c).resolve()
         if not p.is_file():
             _fail(f"no case file at {p}", path, f"cases[{i}]")
         cases.append(p)
@@ -416,7 +458,7 @@ def load_spec(source: str | Path | Mapping[str, Any], *, base: str | Path | None
     if not isinstance(methods, list) or not methods:
         _fail(f"must be a non-empty list, got {methods!r}", path, "methods")
     for i, m in enumerate(methods):
-        if m not in METHODS:
+        if not isinstance(m, str) or m not in METHODS:
             _fail(f"unknown method {m!r}; known: {', '.join(METHODS)}", path, f"methods[{i}]")
     if len(set(methods)) != len(methods):
         _fail(f"a method is listed twice: {methods}", path, "methods")
@@ -445,8 +487,18 @@ def load_spec(source: str | Path | Mapping[str, Any], *, base: str | Path | None
     convert_overrides(over_c, units, path)
 
     best = raw.get("best_known")
-    best_path = None if best is None else (root / str(best)).resolve()
+    if best is not None and (not isinstance(best, str) or not best or "\x00" in best):
+        _fail(f"must be the path of a JSON file, got {best!r}", path, "best_known")
+    best_path = None if best is None else (root / best).resolve()
     description = raw.get("description", "")
+    if not isinstance(description, str):
+        _fail(f"must be text, got {description!r}", path, "description")
+    n_points = math.prod(len(v) for v in grid_c.values())
+    n_runs = len(cases) * len(methods) * n_points * len(_seeds(raw["seeds"], path))
+    if n_runs > MAX_RUNS:
+        _fail(
+            f"{n_runs} runs; at most {MAX_RUNS} (each run is a record in memory and a folder)", path, "grid"
+        )
     return CampaignSpec(
         name=name,
         path=None if path is None else path.resolve(),
