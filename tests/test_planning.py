@@ -337,7 +337,8 @@ def test_huge_threshold_raises_planning_error_naming_clearance(case1) -> None:
     for method in ("bilayer", "single"):
         with pytest.raises(PlanningError, match="clearance") as info:
             api.plan(bad, method=method, seed=0)
-        assert info.value.constraint == "clearance"
+        # refused before the search: the end link at the target is closer than 5 m to O5 (issue 10)
+        assert info.value.constraint == "target_clearance"
 
 
 def test_short_t_max_raises_planning_error(case1) -> None:
@@ -347,7 +348,8 @@ def test_short_t_max_raises_planning_error(case1) -> None:
     for method in ("bilayer", "single"):
         with pytest.raises(PlanningError) as info:
             api.plan(bad, method=method, seed=0)
-        assert info.value.constraint == "limits"
+        # refused before the search: no motion reaches the target in 0.3 s at these limits (issue 10)
+        assert info.value.constraint == "T_max"
 
 
 def test_unknown_method_is_refused(case1) -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from taccs.planning.bilayer import plan_bilayer
 from taccs.planning.plan import Plan, PlannerSettings, load_plan
+from taccs.planning.prechecks import run_prechecks
 from taccs.planning.single import plan_single
 
 __all__ = ["METHODS", "Plan", "PlannerSettings", "load_plan", "plan"]
@@ -56,12 +57,14 @@ def plan(
 
     Raises:
         ValueError: an unknown method; CaseFileError for a bad case file.
-        PlanningError: no motion meets the constraints (``.constraint`` names the one that failed).
+        PlanningError: no motion meets the constraints (``.constraint`` names the one that failed), or a
+            pre-check refused the task before the search (:mod:`taccs.planning.prechecks`).
     """
     if method not in METHODS:
         raise ValueError(f"unknown planning method {method!r}; known: {', '.join(METHODS)}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
     c = _load(case)
+    run_prechecks(c)  # impossible tasks fail here, in milliseconds, with the reason (issue 10)
     runner = plan_bilayer if method == "bilayer" else plan_single
     return runner(c, seed=seed, progress=progress, settings=settings)
