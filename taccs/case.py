@@ -806,7 +806,12 @@ def load_case(path: str | Path, *, robot: Any = None, load_robot: bool = True) -
     try:
         raw = read_yaml(path, "case file")
     except YamlInputError as exc:
-        ctx.fail(exc.message, field=exc.field)
+        hint = ""
+        if not path.exists() and "/" not in str(path) and "\\" not in str(path):
+            from taccs.data import example_cases
+
+            hint = f" (shipped examples, loadable by name: {', '.join(example_cases())})"
+        ctx.fail(exc.message + hint, field=exc.field)
     top = _mapping(ctx, raw, "", _TOP_REQUIRED, _TOP_OPTIONAL)
     length, angle, time = _units(ctx, top["units"])
     lunit = top["units"]["length"]

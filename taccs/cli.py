@@ -6,30 +6,115 @@ Examples::
     taccs replay plan.json --html replay.html
     taccs show configs/case1.yaml --q 0 30 -40 0 60 0 0 0 0 0 0 0
 
-Exit codes: 0 success, 2 bad input (case file, plan file, arguments; the message says what is wrong),
-3 planning failed (the PlanningError's reason and constraint), 4 viewer failure (no meshcat server).
+Cases and campaign specs may be given by the name of a shipped example (``taccs plan case1``).
+
+Exit codes: 0 success; 2 bad input (case file, plan file, arguments, an output file that cannot be written;
+one line naming the file / field / value); 3 no plan (a pre-check or the planner refused: the reason and the
+constraint); 4 viewer failure (no meshcat server); 130 interrupted (Ctrl-C: prints "interrupted", leaves no
+partial file); 1 an internal error (one line; ``--debug`` prints the traceback).
+
+Output files are written atomically (a temporary file in the same folder, then ``os.replace``): an existing
+file is replaced only by a complete new one, and a failed write leaves it as it was.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
 import sys
+import tempfile
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from taccs.errors import PlanningError, TaccsError, ViewerError
+from taccs.errors import PlanFileError, PlanningError, TaccsError, ViewerError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "EXIT_PLANNING_FAILED", "EXIT_VIEWER", "format_summary", "main"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_PLANNING_FAILED",
+    "EXIT_VIEWER",
+    "OutputError",
+    "atomic_output",
+    "format_summary",
+    "main",
+]
 
 EXIT_OK = 0
+EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_PLANNING_FAILED = 3
 EXIT_VIEWER = 4
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
+
+
+class OutputError(TaccsError, OSError):
+    """An output file that cannot be written (the message names the path and the reason)."""
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; on success it replaces ``path`` atomically.
+
+    On any failure (a full disk, Ctrl-C) the temporary file is removed and ``path`` is left as it was.
+
+    Raises:
+        OutputError: the folder cannot be created or the file cannot be written, naming ``path``.
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically, flushed to disk first (so a full disk fails here)."""
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
+    return Path(path)
+
+
+def _finite_float(text: str) -> float:
+    """argparse type: a finite number (``nan`` and ``inf`` are refused with exit code 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
 
 
 class _Progress:
@@ -110,26 +195,40 @@ def format_summary(plan) -> str:  # noqa: ANN001 - Plan
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="taccs", description="TACCS motion planning (Xu et al. 2024).")
+    ap = argparse.ArgumentParser(
+        prog="taccs",
+        description="TACCS motion planning (Xu et al. 2024).",
+        epilog="Exit codes: 0 success, 2 bad input, 3 no plan, 4 viewer unreachable, 130 interrupted, "
+        "1 internal error (rerun with --debug for the traceback).",
+    )
+    ap.add_argument("--debug", action="store_true", help="print the traceback of an unexpected error")
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("plan", help="plan the motion of a case")
-    p.add_argument("case", help="case file, e.g. configs/case1.yaml")
+    p.add_argument("case", help="case file, or a shipped example's name (case1, case2)")
     p.add_argument("--method", choices=("bilayer", "single"), default="bilayer")
-    p.add_argument("--seed", type=int, default=0, help="PSO seed (default 0)")
-    p.add_argument("--json", type=Path, help="write the plan here (format taccs.plan/1)")
-    p.add_argument("--html", type=Path, help="write a self-contained replay HTML here")
+    p.add_argument("--seed", type=_seed, default=0, help="PSO seed, >= 0 (default 0)")
+    p.add_argument(
+        "--json",
+        type=Path,
+        help="write the plan here (format taccs.plan/1); an existing file is replaced atomically",
+    )
+    p.add_argument(
+        "--html", type=Path, help="write a self-contained replay HTML here (an existing file is replaced)"
+    )
     p.add_argument("--no-polish", action="store_true", help="report the PSO's result without local polish")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
     r = sub.add_parser("replay", help="replay a plan JSON in meshcat")
     r.add_argument("plan", type=Path, help="plan JSON written by `taccs plan --json`")
     r.add_argument("--html", type=Path, help="write a self-contained HTML file instead of serving")
-    r.add_argument("--case", help="case file to show it in (default: the plan's case)")
+    r.add_argument("--case", help="case file to show and verify it in (default: the plan's case)")
 
     s = sub.add_parser("show", help="show a configuration of the robot in a case's scene")
-    s.add_argument("case", help="case file")
-    s.add_argument("--q", type=float, nargs=12, metavar="Q", help="12 joint angles (deg unless --rad)")
+    s.add_argument("case", help="case file, or a shipped example's name (case1, case2)")
+    s.add_argument(
+        "--q", type=_finite_float, nargs=12, metavar="Q", help="12 joint angles (deg unless --rad)"
+    )
     s.add_argument("--rad", action="store_true", help="--q is in rad")
     s.add_argument("--html", type=Path, help="write a self-contained HTML file instead of serving")
     for viewer_parser in (r, s):
@@ -151,6 +250,8 @@ def _wait_for_viewer(url: str) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    import json
+
     from taccs.case import load_case
     from taccs.planning.api import plan as run_plan
     from taccs.planning.plan import PlannerSettings
@@ -165,24 +266,35 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             progress.close()
     print(format_summary(result))
     if args.json:
-        print(f"plan written to {result.to_json(args.json)}")
+        text = json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n"  # as Plan.to_json writes it
+        print(f"plan written to {_write_text(args.json, text)}")
     if args.html:
         from taccs.viz import replay
 
-        out = replay(result, html=args.html, case=case)
-        print(f"replay written to {out}")
+        with atomic_output(args.html) as tmp:
+            replay(result, html=tmp, case=case)
+        print(f"replay written to {args.html}")
     return EXIT_OK
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from taccs.planning.plan import load_plan
     from taccs.viz import replay
 
-    # The viewer reads the file itself so that a missing or foreign plan gets its specific message.
-    out = replay(args.plan, html=args.html, case=args.case, zmq_url=args.zmq_url)
+    # Verified first: a malformed or tampered plan is refused naming the failed check (exit 2).
+    plan = load_plan(args.plan, case=args.case)
+    if not plan.verification.verified:
+        print(
+            f"taccs replay: note: {args.plan} only partly verified: {plan.verification.reason}",
+            file=sys.stderr,
+        )
+    # The viewer reads the file itself so that a foreign plan gets its specific message.
     if args.html:
-        print(f"replay written to {out}")
+        with atomic_output(args.html) as tmp:
+            replay(args.plan, html=tmp, case=args.case, zmq_url=args.zmq_url)
+        print(f"replay written to {args.html}")
     else:
-        _wait_for_viewer(out)
+        _wait_for_viewer(replay(args.plan, html=None, case=args.case, zmq_url=args.zmq_url))
     return EXIT_OK
 
 
@@ -195,34 +307,62 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if args.q is not None:
         q = np.asarray(args.q, dtype=float)
         q = q if args.rad else np.radians(q)
-    out = show(case, q, html=args.html, zmq_url=args.zmq_url)
     if args.html:
-        print(f"scene written to {out}")
+        with atomic_output(args.html) as tmp:
+            show(case, q, html=tmp, zmq_url=args.zmq_url)
+        print(f"scene written to {args.html}")
     else:
-        _wait_for_viewer(out)
+        _wait_for_viewer(show(case, q, html=None, zmq_url=args.zmq_url))
     return EXIT_OK
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``taccs`` command; returns the exit code."""
-    args = _parser().parse_args(argv)
-    from taccs.campaign import main_from_args
+def _one_line(text: str) -> str:
+    """A message on one line (a YAML or library message may span several)."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
-    commands = {"plan": _cmd_plan, "replay": _cmd_replay, "show": _cmd_show, "campaign": main_from_args}
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``taccs`` command; returns the exit code (see the module docstring)."""
     try:
+        args = _parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    command = f"taccs {args.command}"
+    try:
+        from taccs.campaign import main_from_args
+
+        commands = {"plan": _cmd_plan, "replay": _cmd_replay, "show": _cmd_show, "campaign": main_from_args}
         return commands[args.command](args)
+    except KeyboardInterrupt:
+        # Output files are written atomically, so nothing partial is left behind.
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except PlanningError as exc:
         constraint = f" (constraint: {exc.constraint})" if exc.constraint else ""
-        print(f"taccs {args.command}: planning failed{constraint}: {exc}", file=sys.stderr)
+        print(f"{command}: planning failed{constraint}: {_one_line(exc)}", file=sys.stderr)
         return EXIT_PLANNING_FAILED
+    except PlanFileError as exc:
+        check = f" (check: {exc.check})" if exc.check else ""
+        print(f"{command}: plan refused{check}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except ViewerError as exc:
         # A missing / malformed plan file is bad input; a viewer that cannot start is not.
         code = EXIT_BAD_INPUT if _is_input_problem(exc) else EXIT_VIEWER
-        print(f"taccs {args.command}: {exc}", file=sys.stderr)
+        print(f"{command}: {_one_line(exc)}", file=sys.stderr)
         return code
     except (TaccsError, ValueError, OSError) as exc:
-        print(f"taccs {args.command}: {exc}", file=sys.stderr)
+        print(f"{command}: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Exception as exc:  # noqa: BLE001 - the last resort: one line, never a traceback unless asked
+        if args.debug:
+            raise
+        print(
+            f"{command}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(rerun with --debug for the traceback, and please report it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
 
 
 def _is_input_problem(exc: ViewerError) -> bool:

@@ -69,3 +69,18 @@ class PlanningError(TaccsError, RuntimeError):
 
 class ViewerError(TaccsError, RuntimeError):
     """The meshcat viewer cannot show what it was asked to (no server, a plan of another robot or case)."""
+
+
+class PlanFileError(TaccsError, ValueError):
+    """A plan file that cannot be trusted: unreadable, malformed, or failing a check when it is loaded.
+
+    Attributes:
+        path: the plan file (or ``"<dict>"``).
+        check: the check that failed (``"file"``, ``"format"``, ``"finite"``, ``"limits"``, ``"target"``,
+            ``"case"``, ``"clearance"``; see :mod:`taccs.planning.verify`).
+    """
+
+    def __init__(self, message: str, path: str | None = None, check: str | None = None) -> None:
+        super().__init__(message)
+        self.path = path
+        self.check = check

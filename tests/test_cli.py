@@ -40,7 +40,9 @@ def test_plan_html_calls_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     monkeypatch.setattr(taccs.viz, "replay", fake_replay, raising=False)
     code = main(["plan", str(CASE1), "--seed", "0", "--quiet", "--html", str(tmp_path / "r.html")])
     assert code == EXIT_OK
-    assert len(calls) == 1 and calls[0][1] == tmp_path / "r.html"
+    # the viewer writes a temporary file beside the output, which then replaces it atomically
+    assert len(calls) == 1 and Path(calls[0][1]).parent == tmp_path and (tmp_path / "r.html").is_file()
+    assert not list(tmp_path.glob(".r.html.*"))
 
 
 def test_bad_case_file_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
@@ -63,7 +65,7 @@ def test_infeasible_case_exits_3(tmp_path: Path, capsys: pytest.CaptureFixture[s
     code = main(["plan", str(bad), "--quiet"])
     err = capsys.readouterr().err
     assert code == EXIT_PLANNING_FAILED
-    assert "planning failed (constraint: clearance)" in err
+    assert "planning failed (constraint: target_clearance)" in err  # a pre-check (issue 10)
 
 
 def test_replay_and_show_call_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -87,11 +89,12 @@ def test_replay_and_show_call_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(taccs.viz, "replay", fake_replay, raising=False)
     monkeypatch.setattr(taccs.viz, "show", fake_show, raising=False)
     assert main(["replay", str(plan_path), "--html", str(tmp_path / "r.html")]) == EXIT_OK
-    assert seen["replay"] == ("bilayer", tmp_path / "r.html")
+    assert seen["replay"][0] == "bilayer" and Path(seen["replay"][1]).parent == tmp_path
+    assert (tmp_path / "r.html").is_file()
     q_deg = ["0", "30", "-40", "0", "60", "0", "0", "0", "0", "0", "0", "0"]
     assert main(["show", str(CASE1), "--q", *q_deg, "--html", str(tmp_path / "s.html")]) == EXIT_OK
     name, q, html = seen["show"]
-    assert name == "case1" and html == tmp_path / "s.html"
+    assert name == "case1" and Path(html).parent == tmp_path and (tmp_path / "s.html").is_file()
     np.testing.assert_allclose(q, np.radians([float(v) for v in q_deg]))
 
 

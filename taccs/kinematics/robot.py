@@ -1,8 +1,9 @@
 """The TACCS robot: both arms loaded from the URDF with Pinocchio, screw FK / analytic IK (Eqs. 1-5, 7).
 
 Frames (docs/decisions.md, Units and frames): frame 1 = ``base`` (system base, base of arm 1);
-frame 2 = ``arm1_ee`` (end of arm 1, base of arm 2); frame 3 = ``arm2_ee`` (end of arm 2, the task frame). ``T_b_in_a`` is the pose of frame
-``b`` in frame ``a``. Screw axes are ``[w; v]`` (Pinocchio's twists are ``[v; w]``, see
+frame 2 = ``arm1_ee`` (end of arm 1, base of arm 2); frame 3 = ``arm2_ee`` (end of arm 2, the task
+frame). ``T_b_in_a`` is the pose of frame ``b`` in frame ``a``. Screw axes are ``[w; v]`` (Pinocchio's
+twists are ``[v; w]``, see
 :mod:`taccs.kinematics.screws`). The screw axes and home poses are read from the Pinocchio model at ``q = 0``,
 not typed in a second time.
 """

@@ -432,9 +432,15 @@ class Plan:
         return cls.from_dict(d, source=str(p))
 
 
-def load_plan(path: str | Path) -> Plan:
-    """Read a plan JSON file (same as :meth:`Plan.from_json`)."""
-    return Plan.from_json(path)
+def load_plan(path: str | Path, *, case: Any = None, robot: Any = None, verify: bool = True) -> Plan:
+    """Read a plan JSON file and verify it (:func:`taccs.planning.verify.load_verified_plan`).
+
+    Raises:
+        PlanFileError: naming the failed check (format, finiteness, limits, target, case, clearance).
+    """
+    from taccs.planning.verify import load_verified_plan
+
+    return load_verified_plan(path, case=case, robot=robot, verify=verify)
 
 
 def _num(x: float) -> float | str:
