@@ -182,6 +182,10 @@ class ReferenceModel:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != N_JOINTS:
             raise ValueError(f"q must have shape (N, {N_JOINTS}), got {q.shape}")
+        if not np.isfinite(q).all():
+            raise ValueError(
+                f"q must be finite; row {int(np.flatnonzero(~np.isfinite(q).all(axis=1))[0])} is not"
+            )
         n = q.shape[0]
         d = np.empty(n)
         part = np.empty(n, dtype=np.intp)
@@ -238,6 +242,8 @@ def _check_q(q12: ArrayLike) -> NDArray[np.float64]:
     q = np.asarray(q12, dtype=float)
     if q.shape != (N_JOINTS,):
         raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
+    if not np.isfinite(q).all():  # a NaN would leave Coal's cached GJK guesses NaN for later calls
+        raise ValueError(f"q12 must be finite, got {q.tolist()}")
     return q
 
 

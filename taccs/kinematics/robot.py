@@ -108,6 +108,11 @@ class Arm:
             ``T_ee_in_base``, shape (4, 4) or (N, 4, 4) [m]; for arm 1 the pose of frame 2 in frame 1,
             for arm 2 that of frame 3 in frame 2.
         """
+        q = np.asarray(q, dtype=float)
+        if not np.isfinite(q).all():
+            raise ValueError(
+                f"{self.name}: joint angles must be finite (NaN or inf found), got shape {q.shape}"
+            )
         return poe_fk(self.screws, self.home, q)
 
     def ik(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
@@ -273,6 +278,8 @@ class Robot:
         q12 = np.asarray(q12, dtype=float)
         if q12.shape[-1] != 12:
             raise ValueError(f"q12 must have 12 joint angles per row, got shape {q12.shape}")
+        if not np.isfinite(q12).all():
+            raise ValueError("q12 must be finite (NaN or inf found)")
         T_2_in_1 = self.arm1.fk(q12[..., :6])
         T_3_in_2 = self.arm2.fk(q12[..., 6:])
         return T_2_in_1, T_2_in_1 @ T_3_in_2
