@@ -461,7 +461,7 @@ def _mapping(
     ctx: _Context, value: Any, field: str, required: tuple[str, ...], optional: tuple[str, ...] = ()
 ) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        ctx.fail(f"must be a mapping, got {type(value).__name__}", field=field)
+        ctx.fail(f"must be a mapping, got {type(value).__name__}", field=field or None)
     for key in required:
         if key not in value:
             ctx.fail(f"missing field {key!r}", field=f"{field}.{key}" if field else key)

@@ -1,0 +1,3 @@
+# HOSTILE INPUT: a list, not a mapping
+- 1
+- 2
