@@ -166,12 +166,22 @@ def _coal_obstacle(obs: Any) -> tuple[Any, NDArray[np.float64]]:
     return coal.Cylinder(float(obs.radius), float(np.linalg.norm(p2 - p1))), T
 
 
-def _aabb(obs: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    if hasattr(obs, "vertices"):
-        v = np.asarray(obs.vertices, dtype=float)
-        return v.min(axis=0), v.max(axis=0)
-    p = np.array([obs.p1, obs.p2], dtype=float)
-    return p.min(axis=0) - obs.radius, p.max(axis=0) + obs.radius
+def obstacle_boxes(problem: Any) -> tuple[tuple[Any, ...], NDArray[np.float64], NDArray[np.float64]]:
+    """The obstacles (the capsule last) and their axis-aligned bounding boxes ``lo, hi`` (n, 3) [m]."""
+    obstacles = (*problem.obstacles, problem.capsule)
+    lo, hi = np.empty((len(obstacles), 3)), np.empty((len(obstacles), 3))
+    boxes = [i for i, o in enumerate(obstacles) if hasattr(o, "vertices")]
+    if boxes:  # one reduction over all box vertices (fast for thousands of obstacles)
+        verts = [np.asarray(obstacles[i].vertices, dtype=float) for i in boxes]
+        starts = np.cumsum([0] + [len(v) for v in verts[:-1]])
+        stacked = np.concatenate(verts)
+        lo[boxes] = np.minimum.reduceat(stacked, starts, axis=0)
+        hi[boxes] = np.maximum.reduceat(stacked, starts, axis=0)
+    for i, o in enumerate(obstacles):
+        if not hasattr(o, "vertices"):
+            p = np.array([o.p1, o.p2], dtype=float)
+            lo[i], hi[i] = p.min(axis=0) - o.radius, p.max(axis=0) + o.radius
+    return obstacles, lo, hi
 
 
 def end_link_parts(robot: Any) -> list[tuple[str, Any, NDArray[np.float64]]]:
@@ -211,12 +221,39 @@ def _signed_distance(shape_a: Any, T_a: NDArray, shape_b: Any, T_b: NDArray) -> 
     return float(coal.distance(shape_a, ta, shape_b, tb, req, res))
 
 
-def check_target_clearance(problem: Any, robot: Any, end_parts: list | None = None) -> None:
+def _closest_obstacle(
+    problem: Any, parts: list[tuple[str, Any, NDArray[np.float64]]], threshold: float, boxes: Any = None
+) -> tuple[float, str, str] | None:
+    """The least signed distance below ``threshold`` between posed parts and the obstacles, or None.
+
+    Args:
+        parts: (part name, Coal geometry, pose in frame 1 (4, 4)).
+
+    Obstacles are culled by their bounding boxes against each part's bounding sphere first (10,000
+    obstacles cost about a millisecond per part), then measured with Coal (negative: penetration depth).
+    """
+    obstacles, lo, hi = obstacle_boxes(problem) if boxes is None else boxes
+    worst: tuple[float, str, str] | None = None
+    for name, shape, T in parts:
+        centre = T[:3, 3]
+        gap = np.linalg.norm(np.maximum(0.0, np.maximum(lo - centre, centre - hi)), axis=1)
+        for i in np.flatnonzero(gap - _bounding_radius(shape) < threshold):
+            obs = obstacles[i]
+            if obs is problem.capsule and name in _MOUNTED:
+                continue
+            g, T_obs = _coal_obstacle(obs)
+            d = _signed_distance(shape, T, g, T_obs)
+            if d < threshold and (worst is None or d < worst[0]):
+                worst = (d, name, obs.name)
+    return worst
+
+
+def check_target_clearance(
+    problem: Any, robot: Any, end_parts: list | None = None, boxes: Any = None
+) -> None:
     """Refuse a target at which the end link is inside an obstacle or closer than the threshold.
 
     The end link's pose is fixed by the target alone (whatever the configuration), so no plan can exist.
-    Obstacles are culled by their bounding boxes against the link's bounding sphere first (10,000
-    obstacles cost about a millisecond), then measured with Coal.
 
     Raises:
         PlanningError: ``constraint="target_clearance"``, naming the part, the obstacle and the depth or
@@ -225,34 +262,37 @@ def check_target_clearance(problem: Any, robot: Any, end_parts: list | None = No
     end_parts = end_link_parts(robot) if end_parts is None else end_parts
     target = np.asarray(problem.target, dtype=float)
     thr = float(problem.clearance_threshold)
-    obstacles = (*problem.obstacles, problem.capsule)
-    lo, hi = (np.array(a) for a in zip(*(_aabb(o) for o in obstacles), strict=True))
-    for name, shape, T_rel in end_parts:
-        T = target @ T_rel
-        radius = _bounding_radius(shape)
-        centre = T[:3, 3]
-        gap = np.linalg.norm(np.maximum(0.0, np.maximum(lo - centre, centre - hi)), axis=1) - radius
-        worst: tuple[float, str] | None = None
-        for i in np.flatnonzero(gap < thr):
-            obs = obstacles[i]
-            if obs is problem.capsule and name in _MOUNTED:
-                continue
-            g, T_obs = _coal_obstacle(obs)
-            d = _signed_distance(shape, T, g, T_obs)
-            if d < thr and (worst is None or d < worst[0]):
-                worst = (d, obs.name)
-        if worst is not None:
-            d, obs_name = worst
-            where = (
-                f"inside obstacle {obs_name} (penetration depth {-d * 1e3:.1f} mm)"
-                if d < 0
-                else f"{d * 1e3:.1f} mm from obstacle {obs_name}"
-            )
-            _fail(
-                f"{_name(problem)}: at the target the end link {name} (its pose is fixed by the target "
-                f"alone) is {where}; the clearance threshold is {thr * 1e3:.1f} mm",
-                "target_clearance",
-            )
+    worst = _closest_obstacle(problem, [(n, g, target @ T_rel) for n, g, T_rel in end_parts], thr, boxes)
+    if worst is not None:
+        d, name, obs_name = worst
+        where = (
+            f"inside obstacle {obs_name} (penetration depth {-d * 1e3:.1f} mm)"
+            if d < 0
+            else f"{d * 1e3:.1f} mm from obstacle {obs_name}"
+        )
+        _fail(
+            f"{_name(problem)}: at the target the end link {name} (its pose is fixed by the target "
+            f"alone) is {where}; the clearance threshold is {thr * 1e3:.1f} mm",
+            "target_clearance",
+        )
+
+
+def posed_parts(robot: Any, q12: NDArray[np.float64]) -> list[tuple[str, Any, NDArray[np.float64]]]:
+    """Every collision part of the robot at ``q12``: name, Coal geometry, pose in frame 1 (4, 4)."""
+    import pinocchio as pin
+
+    from taccs.collision.robot_envelope import robot_geometry
+
+    geom, names, _ = robot_geometry(robot)
+    model = robot.model
+    data, gdata = model.createData(), pin.GeometryData(geom)
+    pin.framesForwardKinematics(model, data, robot.to_pinocchio_q(q12))
+    pin.updateGeometryPlacements(model, data, geom, gdata)
+    base = data.oMf[model.getFrameId("base")]
+    return [
+        (name, g.geometry, np.asarray(base.actInv(M).homogeneous))
+        for g, name, M in zip(geom.geometryObjects, names, gdata.oMg, strict=True)
+    ]
 
 
 def _bounding_radius(shape: Any) -> float:
@@ -265,12 +305,13 @@ def _bounding_radius(shape: Any) -> float:
     return float("inf")  # unknown shape: no culling
 
 
-def check_start(problem: Any, robot: Any, reference: Any = None) -> None:
+def check_start(problem: Any, robot: Any, reference: Any = None, boxes: Any = None) -> None:
     """Refuse a start configuration outside the joint ranges or closer to an obstacle than the threshold.
 
     Args:
         reference: an object with ``distance(q12)`` returning Coal's exact clearance (a
-            ``ReferenceModel``); ``None``: ``taccs.collision.reference.exact_distance(problem, q)``.
+            ``ReferenceModel``); ``None``: the robot's parts at the start, culled against the obstacles'
+            bounding boxes and measured with Coal (fast for many obstacles).
 
     Raises:
         PlanningError: ``constraint="start_joint_range"`` (the joint, its angle and range in deg) or
@@ -286,17 +327,16 @@ def check_start(problem: Any, robot: Any, reference: Any = None) -> None:
             f"[{math.degrees(lower[j]):.3f}, {math.degrees(upper[j]):.3f}] deg",
             "start_joint_range",
         )
+    thr = float(problem.clearance_threshold)
     if reference is not None:
         res = reference.distance(q)
+        worst = None if res.distance >= thr else (res.distance, *(getattr(res, "pair", None) or ("?", "?")))
     else:
-        from taccs.collision.reference import exact_distance
-
-        res = exact_distance(problem, q)
-    thr = float(problem.clearance_threshold)
-    if res.distance < thr:
-        pair = getattr(res, "pair", None)
-        pair_txt = f" ({pair[0]}-{pair[1]})" if pair else ""
-        state = "in collision" if res.distance <= 0 else f"{res.distance * 1e3:.1f} mm from an obstacle"
+        worst = _closest_obstacle(problem, posed_parts(robot, q), thr, boxes)
+    if worst is not None:
+        d, part, obs_name = worst
+        pair_txt = f" ({part}-{obs_name})"
+        state = "in collision" if d <= 0 else f"{d * 1e3:.1f} mm from an obstacle"
         _fail(
             f"{_name(problem)}: the start configuration is {state}{pair_txt}; the clearance threshold is "
             f"{thr * 1e3:.1f} mm",
@@ -449,8 +489,9 @@ def run_prechecks(problem: Any, robot: Any = None, models: Any = None) -> None:
     check_reach(problem, robot, reach)
     check_t_max(problem, robot, reach)
     check_frame2_ik(problem, robot, reach)
-    check_target_clearance(problem, robot)
+    boxes = obstacle_boxes(problem)  # shared by the two clearance checks
+    check_target_clearance(problem, robot, boxes=boxes)
     reference = getattr(models, "reference", None) if models is not None else None
     if reference is None and models is not None and hasattr(models, "distance"):
         reference = models
-    check_start(problem, robot, reference)
+    check_start(problem, robot, reference, boxes=boxes)
