@@ -1,4 +1,6 @@
-"""Regenerate the TACCS URDFs in ``taccs/data/urdf/`` (``urdf/`` links there) from ``taccs/description/table_a1.py`` (Table A1 of the paper).
+"""Regenerate the TACCS URDFs in ``taccs/data/urdf/`` (``urdf/`` links there) from Table A1 of the paper.
+
+The table is ``taccs/description/table_a1.py``; the URDFs are package data (shipped in the wheel).
 
 The checked-in URDFs must equal this script's output; ``tests/test_urdf.py`` checks it.
 """
@@ -14,7 +16,7 @@ from taccs.description.urdf import write_urdfs
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", type=Path, default=URDF_DIR, help="output folder (default: taccs/data/urdf/)")
+    parser.add_argument("--out", type=Path, default=URDF_DIR, help="output folder (default taccs/data/urdf/)")
     args = parser.parse_args()
     for path in write_urdfs(args.out):
         print(f"wrote {path}")

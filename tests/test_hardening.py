@@ -412,7 +412,10 @@ def test_package_data_is_declared_for_the_wheel() -> None:
 # ----------------------------------------------------------------- nothing cited outside the repo
 def test_nothing_cites_reading_md_or_a_machine_path() -> None:
     out = subprocess.run(
-        ["git", "grep", "-n", "-I", "READING", "--", "."], cwd=ROOT, capture_output=True, text=True
+        ["git", "grep", "-n", "-I", "READ" + "ING", "--", "."],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,  # not itself
     )
     hits = [
         line

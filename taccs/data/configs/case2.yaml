@@ -6,7 +6,7 @@ name: case2
 description: >
   Case 2 of Xu et al. 2024: target box O9 on the capsule's side, obstacles O1-O4 and O9-O12 (Table A1).
 units: {length: mm, angle: deg, time: s}
-robot: urdf/taccs.urdf   # relative to the repository root
+robot: urdf/taccs.urdf   # beside this file, else the shipped URDF (taccs/data/urdf)
 
 # Table A1, all in frame 1. Boxes: 8 vertices in the table's order (1-4 bottom loop, 5-8 top loop);
 # their faces follow from that order. Cylinders: centres of the end discs and radius; n_edges is the
