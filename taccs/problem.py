@@ -120,7 +120,7 @@ class Problem:
         return {
             "name": self.name,
             "obstacles": [o.name for o in self.obstacles],
-            "target": self.target.tolist(),
+            "target_T_3_in_1": self.target.tolist(),
             "q_start": self.q_start.tolist(),
             "bounds": self.bounds.tolist(),
             "joint_lower": self.joint_lower.tolist(),

@@ -18,6 +18,8 @@ import numpy as np
 from taccs.trajectory.energy import EnergyTerm, get_energy
 
 __all__ = [
+    "DEFAULT_METHOD",
+    "METHOD_NAMES",
     "CertificationSettings",
     "ObjectiveSettings",
     "PAPER_LAYER1",
@@ -102,6 +104,10 @@ PAPER_LAYER1 = PSOSettings(w=0.8, phi=0.15, n_particles=15)
 PAPER_LAYER2 = PSOSettings(w=1.2, phi=0.15, n_particles=10)
 #: Best settings of Section 5 for the single optimisation (Eq. 8).
 PAPER_SINGLE = PSOSettings(w=0.8, phi=0.10, n_particles=10)
+#: The planning methods, by name: the default (the minimum of Eq. 8), then Algorithms A2 and A1.
+METHOD_NAMES = ("direct", "bilayer", "single")
+#: The method used when none is named.
+DEFAULT_METHOD = "direct"
 #: The PSO layers a configuration holds.
 PSO_LAYERS = ("layer1", "layer2", "single")
 

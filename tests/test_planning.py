@@ -294,26 +294,22 @@ def test_huge_threshold_raises_planning_error_naming_clearance(case1) -> None:
     import taccs.planning.api as api
 
     bad = case1.with_settings(clearance_threshold=5.0)
-    config = bad.planner_config.replace(
-        search=bad.planner_config.search.__class__(samples=256, max_samples=512)
-    )
     for method in ("direct", "single", "bilayer"):
         with pytest.raises(PlanningError, match="clearance") as info:
-            api.plan(bad, method=method, seed=0, config=config)
-        assert info.value.constraint == "clearance"
+            api.plan(bad, method=method, seed=0)
+        # refused before the search: the end link at the target is closer than 5 m to O5 (issue 10)
+        assert info.value.constraint == "target_clearance"
 
 
 def test_short_t_max_raises_planning_error_naming_limits(case1) -> None:
     import taccs.planning.api as api
 
     bad = case1.with_settings(T_max=0.3)
-    config = bad.planner_config.replace(
-        search=bad.planner_config.search.__class__(samples=256, max_samples=512)
-    )
     for method in ("direct", "single", "bilayer"):
         with pytest.raises(PlanningError) as info:
-            api.plan(bad, method=method, seed=0, config=config.replace(pso={"layer1": {"max_iter": 20}}))
-        assert info.value.constraint == "limits"
+            api.plan(bad, method=method, seed=0)
+        # refused before the search: no motion reaches the target in 0.3 s at these limits (issue 10)
+        assert info.value.constraint == "T_max"
 
 
 def test_unknown_method_is_refused(case1) -> None:
@@ -329,3 +325,18 @@ def test_planner_config_round_trips() -> None:
     assert again == config
     with pytest.raises(ValueError, match="unknown layer"):
         PlannerConfig(pso={"layer3": {}})
+
+
+@pytest.mark.parametrize("method", ["direct", "single", "bilayer"])
+def test_searches_name_the_constraint_themselves(case1, method: str) -> None:
+    """Past the pre-checks, each search still says which constraint left nothing (no false success)."""
+    from taccs.planning.api import METHODS
+
+    for changes, constraint in (({"clearance_threshold": 5.0}, "clearance"), ({"T_max": 0.3}, "limits")):
+        bad = case1.with_settings(**changes)
+        config = bad.planner_config.replace(
+            search=bad.planner_config.search.__class__(samples=256, max_samples=512)
+        )
+        with pytest.raises(PlanningError) as info:
+            METHODS[method](_workspace(bad), config, np.random.default_rng(0))
+        assert info.value.constraint == constraint

@@ -1,4 +1,4 @@
-"""The URDFs are Table A1 and READING.md section 2, and are what the generator writes."""
+"""The URDFs are Table A1 and docs/decisions.md, Kinematic reading, and are what the generator writes."""
 
 from __future__ import annotations
 
@@ -13,10 +13,11 @@ import yourdfpy
 from taccs.description.urdf import URDF_FILES, generate_urdfs
 
 REPO = Path(__file__).resolve().parents[1]
-URDF = REPO / "urdf" / "taccs.urdf"
+URDF_DIR = REPO / "taccs" / "data" / "urdf"  # shipped as package data; urdf/ links here
+URDF = URDF_DIR / "taccs.urdf"
 TOL_M = 1e-9
 
-# READING.md section 2: joint axis and a point on it at home, frame 1, mm.
+# docs/decisions.md, Kinematic reading: joint axis and a point on it at home, frame 1, mm.
 AXES = {
     "arm1_joint1": ((0, 0, 1), (0, 0, 470)),
     "arm1_joint2": ((0, 1, 0), (0, 0, 1010)),
@@ -32,7 +33,7 @@ AXES = {
     "arm2_joint6": ((0, 0, 1), (0, 0, 6346)),
 }
 
-# READING.md section 3: the last joint that moves each part (None: fixed to the base).
+# docs/decisions.md, Collision geometry: the last joint that moves each part (None: fixed to the base).
 MOVED_BY = {
     "R1": None,
     "R2": "arm1_joint1",
@@ -99,7 +100,7 @@ def test_checked_in_urdfs_are_generated() -> None:
     generated = generate_urdfs()
     assert set(generated) == set(URDF_FILES)
     for name, text in generated.items():
-        assert (REPO / "urdf" / name).read_text() == text, f"urdf/{name} is stale: rerun the generator"
+        assert (URDF_DIR / name).read_text() == text, f"urdf/{name} is stale: rerun the generator"
 
 
 def test_collision_geometry_is_table_a1() -> None:
@@ -139,7 +140,7 @@ def test_joint_axes_and_part_assignment_match_reading() -> None:
         assert local_axis is not None, (name, motion)
         np.testing.assert_allclose(placement.rotation @ np.array(local_axis), axis, atol=TOL_M)
         offset = placement.translation - np.array(point) / 1000.0
-        # The joint origin must lie on the axis through the READING.md point.
+        # The joint origin must lie on the axis through the docs/decisions.md point.
         assert np.linalg.norm(np.cross(offset, np.array(axis, dtype=float))) < TOL_M, name
     geometry = pin.buildGeomFromUrdf(model, str(URDF), pin.GeometryType.COLLISION)
     urdf = _urdf_parts()
@@ -153,7 +154,7 @@ def test_joint_axes_and_part_assignment_match_reading() -> None:
 
 @pytest.mark.parametrize("name", ["arm1.urdf", "arm2.urdf", "docking_link.urdf"])
 def test_parts_load_alone(name: str) -> None:
-    model = pin.buildModelFromUrdf(str(REPO / "urdf" / name))
+    model = pin.buildModelFromUrdf(str(URDF_DIR / name))
     assert model.nq == (0 if name == "docking_link.urdf" else 6)
     if name == "arm2.urdf":
         data = model.createData()

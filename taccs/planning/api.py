@@ -22,17 +22,16 @@ from threadpoolctl import threadpool_limits
 from taccs.planning.bilayer import plan_bilayer
 from taccs.planning.direct import plan_direct
 from taccs.planning.finalize import finalize
+from taccs.planning.prechecks import run_prechecks
 from taccs.planning.result import Plan, load_plan
 from taccs.planning.single import plan_single
 from taccs.planning.workspace import Workspace
-from taccs.settings import PlannerConfig
+from taccs.settings import DEFAULT_METHOD, METHOD_NAMES, PlannerConfig
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "Plan", "PlannerConfig", "load_plan", "plan", "plan_problem"]
 
-#: Planner methods by name.
-METHODS = {"direct": plan_direct, "bilayer": plan_bilayer, "single": plan_single}
-#: What :func:`plan` uses when no method is named.
-DEFAULT_METHOD = "direct"
+#: Planner methods by name (:data:`taccs.settings.METHOD_NAMES`).
+METHODS = dict(zip(METHOD_NAMES, (plan_direct, plan_bilayer, plan_single), strict=True))
 
 Progress = Callable[[str, int, float], None]
 
@@ -71,6 +70,8 @@ def plan_problem(
         raise ValueError(f"unknown planning method {method!r}; known: {', '.join(METHODS)}")
     _check_seed(seed)
     t0 = time.perf_counter()
+    # Impossible tasks fail here, in milliseconds, with the reason (taccs.planning.prechecks).
+    run_prechecks(workspace.problem, workspace.robot, workspace.reference)
     rng = np.random.default_rng(seed)
     # BLAS threads spin on the small matrix products of the searches and cost more than they give.
     with threadpool_limits(limits=1, user_api="blas"):
@@ -104,7 +105,8 @@ def plan(
 
     Raises:
         ValueError: an unknown method; CaseFileError for a bad case file.
-        PlanningError: no motion meets the constraints (``.constraint`` names the one that failed).
+        PlanningError: no motion meets the constraints (``.constraint`` names the one that failed), or a
+            pre-check refused the task before the search (:mod:`taccs.planning.prechecks`).
     """
     if method not in METHODS:
         raise ValueError(f"unknown planning method {method!r}; known: {', '.join(METHODS)}")

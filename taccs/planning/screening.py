@@ -355,7 +355,7 @@ def best_clear_combos(
 
 
 def exact_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
-    """Whether Coal's exact distance >= DI_thred at ``n_samples`` path samples of both segments, per target."""
+    """Per target (K,), whether Coal's exact distance >= DI_thred at ``n_samples`` samples per segment."""
     thr = ws.problem.clearance_threshold
     sigma = np.linspace(0.0, 1.0, n_samples)[1:]
     (a0, a1), (b0, b1) = two_arm_segments(ws.problem.q_start, q_targets)
