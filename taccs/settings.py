@@ -136,7 +136,10 @@ class SearchSettings:
         starts_per_branch: at most this many of them per IK branch pair.
         screen_samples: path samples per segment of the screen's sampled clearance (not a certificate).
         exact_samples: path samples per segment at which a start must also be clear for Coal's exact
-            distances (the envelope's DI may exceed the true distance by h/2).
+            distances (the envelope's DI may exceed the true distance by h/2); 0: no such check (the
+            refinement then restores the clearance of a start that lacks it).
+        max_constrained: at most this many refinements with the clearance constraints per search (they cost
+            about 0.1-1 s each; the kinematic ones a few ms).
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ).
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
@@ -146,18 +149,28 @@ class SearchSettings:
 
     samples: int = 4096
     max_samples: int = 65536
-    starts: int = 12
-    starts_per_branch: int = 2
+    starts: int = 20
+    starts_per_branch: int = 3
     screen_samples: int = 9
-    exact_samples: int = 17
+    exact_samples: int = 0
+    max_constrained: int = 8
     constrained_per_basin: int = 3
-    margin: float = 0.0005
+    margin: float = 0.001
 
     def __post_init__(self) -> None:
-        for name in ("samples", "max_samples", "starts", "starts_per_branch", "constrained_per_basin"):
+        names = (
+            "samples",
+            "max_samples",
+            "starts",
+            "starts_per_branch",
+            "constrained_per_basin",
+            "max_constrained",
+        )
+        for name in names:
             _check("SearchSettings", name, getattr(self, name), 1, integer=True)
         _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
-        _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
+        if self.exact_samples != 0:
+            _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)
         if self.max_samples < self.samples:
             raise ValueError(
@@ -174,15 +187,18 @@ class RefineSettings:
         ftol: SLSQP's tolerance on the objective.
         constraint_samples: path samples per segment at which clearance constraints are imposed first.
         activation: robot-obstacle pairs closer than DI_thred + activation at a sample become constraints [m].
-        rounds: exchange rounds: after a solve, samples where the motion is not certified are added and the
-            problem is solved again, at most this many times.
+        rounds: solves of the constrained refinement (trust-region steps) at most.
+        trust_radius: initial trust region of the constrained refinement, per joint [rad].
+        ftol_outer: the constrained refinement stops when a step gains less than this.
     """
 
     max_iter: int = 200
     ftol: float = 1e-10
     constraint_samples: int = 17
     activation: float = 0.05
-    rounds: int = 4
+    rounds: int = 30
+    trust_radius: float = 0.25
+    ftol_outer: float = 1e-7
 
     def __post_init__(self) -> None:
         _check("RefineSettings", "max_iter", self.max_iter, 1, integer=True)
@@ -190,6 +206,8 @@ class RefineSettings:
         _check("RefineSettings", "constraint_samples", self.constraint_samples, 2, integer=True)
         _check("RefineSettings", "activation", self.activation, 0.0, strict=True)
         _check("RefineSettings", "rounds", self.rounds, 1, integer=True)
+        _check("RefineSettings", "trust_radius", self.trust_radius, 0.0, strict=True)
+        _check("RefineSettings", "ftol_outer", self.ftol_outer, 0.0)
 
 
 @dataclass(frozen=True)

@@ -88,6 +88,7 @@ def certified_best(
     seen: list[np.ndarray] = []
     blocked: list[tuple[np.ndarray, int]] = []  # colliding kinematic optima, and how often they were tried
     count = len(queue)
+    n_constrained = 0
     while queue:
         _, _, what, r, start = heapq.heappop(queue)
         if not r.ok:
@@ -104,6 +105,9 @@ def certified_best(
             else:
                 hit = -1
             if hit != -1:
+                if n_constrained >= config.search.max_constrained:
+                    continue
+                n_constrained += 1
                 rc = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, hint=r.q)
                 count += 1
                 heapq.heappush(queue, (rc.value, count, "constrained", rc, start))

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from taccs.description.joints import ARM1, ARM2, ARMS, N_JOINTS
+from taccs.kinematics.robot import FRAME1, FRAME2, FRAME3
 from taccs.planning.objectives import f_b1, f_s
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
@@ -63,8 +64,10 @@ _BOX_MARGIN = 1e-9
 #: Largest FK error accepted after the final IK projection [m or rad].
 _FK_TOL = 1e-9
 _N_VAR = N_JOINTS + 2 + N_JOINTS
-#: A solve that ends at most this far inside the clearance threshold is a warm start for the next one [m].
-_WARM_DEPTH = 0.01
+#: The trust region of the constrained refinement stops shrinking below this [rad].
+_MIN_RADIUS = 1e-3
+#: Rejected steps in a row from a clear point that end the constrained refinement.
+_MAX_REJECTED = 3
 
 
 @dataclass(frozen=True)
@@ -105,26 +108,35 @@ def objective_value(
 
 
 class _Kinematics:
-    """FK of frames 2 and 3 and their space Jacobians, from the robot's PoE tables (Eqs. 4, 7)."""
+    """FK of frames 2 and 3 and the joints' current screw axes, in frame 1, by Pinocchio (one C++ call).
+
+    The columns of Pinocchio's world Jacobian are the joints' current twists ``[v; w]``; they are moved from
+    the world to frame 1 (the base; the identity for the shipped URDF, but not assumed).
+    """
 
     def __init__(self, ws: Workspace) -> None:
         robot = ws.robot
-        T2_home, T3_home = robot.fk(np.zeros(N_JOINTS))
-        self._home2, self._home3 = T2_home, T3_home
-        self._robot = robot
-        self._w0, self._v0 = robot.space_screws[:, :3], robot.space_screws[:, 3:]
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._q_index = np.asarray(robot.q_index)
+        self._frames = [robot.model.getFrameId(name) for name in (FRAME1, FRAME2, FRAME3)]
+        self._v_index = np.array(
+            [robot.model.joints[robot.model.getJointId(n)].idx_v for n in robot.joint_names]
+        )
+        self._qp = pin.neutral(robot.model)
 
     def frames(self, q: NDArray[np.float64]):  # noqa: ANN201
-        """(T2 (4,4), T3 (4,4), w (12,3), v (12,3)): poses and the joints' current space screws."""
-        R, p = self._robot.joint_transforms(q)
-        R, p = R[0], p[0]
-        T6 = np.eye(4)
-        T6[:3, :3], T6[:3, 3] = R[6], p[6]
-        T12 = np.eye(4)
-        T12[:3, :3], T12[:3, 3] = R[12], p[12]
-        w = np.einsum("jab,jb->ja", R[:N_JOINTS], self._w0)
-        v = np.einsum("jab,jb->ja", R[:N_JOINTS], self._v0) + np.cross(p[:N_JOINTS], w)
-        return T6 @ self._home2, T12 @ self._home3, w, v
+        """(T2 (4,4), T3 (4,4), w (12,3), v (12,3)): poses and the joints' current space screws, frame 1."""
+        qp = self._qp
+        qp[self._q_index] = q
+        pin.computeJointJacobians(self._model, self._data, qp)
+        pin.updateFramePlacements(self._model, self._data)
+        T1, T2, T3 = (self._data.oMf[f] for f in self._frames)
+        J = np.asarray(self._data.J)[:, self._v_index]  # (6, 12): [v; w] in the world
+        R1, p1 = T1.rotation, T1.translation
+        w = J[3:].T @ R1  # R1^T w
+        v = (J[:3].T - np.cross(p1, J[3:].T)) @ R1  # R1^T (v - p1 x w)
+        return (T1.actInv(T2)).homogeneous, (T1.actInv(T3)).homogeneous, w, v
 
 
 class _Problem:
@@ -138,8 +150,13 @@ class _Problem:
         self.target = p.target
         self.box_lo = p.bounds[:3, 0] + _BOX_MARGIN
         self.box_hi = p.bounds[:3, 1] - _BOX_MARGIN
+        # The orientation bounds (Eq. 2's alpha, beta, gamma) that restrict anything: constrained too.
+        self.angle_rows = np.flatnonzero(~_full_angle_range(p.bounds[3:]))
+        self.angle_lo = p.bounds[3:, 0] + _BOX_MARGIN
+        self.angle_hi = p.bounds[3:, 1] - _BOX_MARGIN
         self.level = p.clearance_threshold + margin
         self.rows: list[tuple[int, float, int]] = []  # (segment, sigma, pair index) of each clearance row
+        self._linear = self._linear_rows()
         self._cache_x: NDArray | None = None
         self._cache: tuple | None = None
 
@@ -156,9 +173,13 @@ class _Problem:
         ta = np.sqrt(ACCELERATION_PEAK_FACTOR * s[arm] / p.a_max[arm])
         return float(max(tv.max(), ta.max()))
 
-    def bounds(self) -> list[tuple[float, float]]:
+    def bounds(self, around: NDArray[np.float64] | None = None, radius: float = np.inf) -> list:
+        """Variable bounds: the joint ranges, intersected with a box of ``radius`` [rad] around ``around``."""
         p = self.ws.problem
-        qb = list(zip(p.joint_lower, p.joint_upper, strict=True))
+        lo, hi = p.joint_lower, p.joint_upper
+        if around is not None and np.isfinite(radius):
+            lo, hi = np.maximum(lo, around - radius), np.minimum(hi, around + radius)
+        qb = list(zip(lo, hi, strict=True))
         return qb + [(0.0, p.T_max)] * 2 + [(0.0, 2.0 * np.pi)] * N_JOINTS
 
     # ---------------------------------------------------------------------------------------- objective
@@ -222,6 +243,13 @@ class _Problem:
         J2[:, :6] = (np.cross(w[:6], p2) + v[:6]).T
         box = np.concatenate([p2 - self.box_lo, self.box_hi - p2])
         J_box = np.vstack([J2, -J2])
+        if self.angle_rows.size:
+            angles, J_angles = _zyx_angles(T2[:3, :3], w[:6])
+            k = self.angle_rows
+            Ja = np.zeros((len(k), _N_VAR))
+            Ja[:, :6] = J_angles[k]
+            box = np.concatenate([box, angles[k] - self.angle_lo[k], self.angle_hi[k] - angles[k]])
+            J_box = np.vstack([J_box, Ja, -Ja])
         clear, J_clear = self._clearance(q)
         self._cache_x = x.copy()
         self._cache = (eq, J_eq, np.concatenate([box, clear]), np.vstack([J_box, J_clear]))
@@ -246,6 +274,24 @@ class _Problem:
                 J[r, 6:N_JOINTS] = sigma * gc[6:]
         return val, J
 
+    def _linear_rows(self) -> NDArray[np.float64]:
+        """The rows of the slack, time and T_max constraints (49, 26); only the acceleration rows' t entries
+        change with x (they are filled in by :meth:`ineq_jac`)."""
+        p = self.ws.problem
+        eye = np.eye(N_JOINTS)
+        J = np.zeros((4 * N_JOINTS + 1, _N_VAR))
+        J[:N_JOINTS, :N_JOINTS], J[:N_JOINTS, N_JOINTS + 2 :] = -eye, eye  # s - d >= 0
+        J[N_JOINTS : 2 * N_JOINTS, :N_JOINTS], J[N_JOINTS : 2 * N_JOINTS, N_JOINTS + 2 :] = eye, eye  # s + d
+        for k, arm in enumerate(ARMS):
+            rv = 2 * N_JOINTS + 12 * k + np.arange(6)  # t_k - 15 s / (8 v) >= 0
+            ra = rv + 6  # t_k^2 a / (10 / sqrt 3) - s >= 0
+            cols = N_JOINTS + 2 + np.arange(N_JOINTS)[arm]
+            J[rv, N_JOINTS + k] = 1.0
+            J[rv, cols] = -VELOCITY_PEAK_FACTOR / p.v_max[arm]
+            J[ra, cols] = -1.0
+        J[-1, N_JOINTS : N_JOINTS + 2] = -1.0  # T_max - t1 - t2 >= 0
+        return J
+
     def ineq(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         q, t, s = x[:N_JOINTS], x[N_JOINTS : N_JOINTS + 2], x[N_JOINTS + 2 :]
         p = self.ws.problem
@@ -261,30 +307,40 @@ class _Problem:
     def ineq_jac(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         t = x[N_JOINTS : N_JOINTS + 2]
         p = self.ws.problem
-        eye = np.eye(N_JOINTS)
-        rows = [
-            np.hstack([-eye, np.zeros((N_JOINTS, 2)), eye]),
-            np.hstack([eye, np.zeros((N_JOINTS, 2)), eye]),
-        ]
+        J = self._linear.copy()
         for k, arm in enumerate(ARMS):
-            jv = np.zeros((6, _N_VAR))
-            jv[:, N_JOINTS + k] = 1.0
-            jv[np.arange(6), N_JOINTS + 2 + np.arange(N_JOINTS)[arm]] = -VELOCITY_PEAK_FACTOR / p.v_max[arm]
-            ja = np.zeros((6, _N_VAR))
-            ja[:, N_JOINTS + k] = 2.0 * t[k] * p.a_max[arm] / ACCELERATION_PEAK_FACTOR
-            ja[np.arange(6), N_JOINTS + 2 + np.arange(N_JOINTS)[arm]] = -1.0
-            rows += [jv, ja]
-        jt = np.zeros((1, _N_VAR))
-        jt[0, N_JOINTS : N_JOINTS + 2] = -1.0
-        rows.append(jt)
-        rows.append(self._evaluate(x)[3])
-        return np.vstack(rows)
+            ra = 2 * N_JOINTS + 12 * k + 6 + np.arange(6)
+            J[ra, N_JOINTS + k] = 2.0 * t[k] * p.a_max[arm] / ACCELERATION_PEAK_FACTOR
+        return np.vstack([J, self._evaluate(x)[3]])
 
     def eq(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._evaluate(x)[0]
 
     def eq_jac(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._evaluate(x)[1]
+
+
+def _full_angle_range(bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether each of the (alpha, beta, gamma) bounds (3, 2) spans its whole range (so it binds nothing)."""
+    return (bounds[:, 1] - bounds[:, 0]) >= np.array([2 * np.pi, np.pi, 2 * np.pi]) - 1e-9
+
+
+def _zyx_angles(R: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """Eq. 2's (alpha, beta, gamma) of R = Rz(alpha) Ry(beta) Rx(gamma), and their gradients (3, k) with
+    respect to joints whose space axes are w (k, 3) (dR/dq_j = [w_j] R)."""
+    dR = np.cross(w[:, None, :], R.T[None, :, :]).transpose(0, 2, 1)  # (k, 3, 3): column i is w x R[:, i]
+    x, y = R[0, 0], R[1, 0]
+    c2 = x * x + y * y
+    c = np.sqrt(c2)
+    alpha = np.arctan2(y, x)
+    beta = np.arctan2(-R[2, 0], c)
+    gamma = np.arctan2(R[2, 1], R[2, 2])
+    dx, dy = dR[:, 0, 0], dR[:, 1, 0]
+    d_alpha = (x * dy - y * dx) / c2
+    dc = (x * dx + y * dy) / c
+    d_beta = (c * -dR[:, 2, 0] + R[2, 0] * dc) / (c2 + R[2, 0] ** 2)
+    d_gamma = (R[2, 2] * dR[:, 2, 1] - R[2, 1] * dR[:, 2, 2]) / (R[2, 1] ** 2 + R[2, 2] ** 2)
+    return np.array([alpha, beta, gamma]), np.stack([d_alpha, d_beta, d_gamma])
 
 
 def _segments_at(qs: NDArray[np.float64], q: NDArray[np.float64], seg: int, sigma: NDArray) -> NDArray:
@@ -336,29 +392,40 @@ def _close_rows(
         d = np.full((len(sig), len(ws.pairs)), np.inf)
         d[near] = ws.pairs.all_distances(configs[near])
         least = min(least, float(d.min()))
-        # Along the segment a pair's distance is smooth: constraining it at its local minima (and their
-        # neighbours, so that a minimum moving between samples stays held) keeps it above the level.
+        # Along the segment a pair's distance is smooth: constraining it at its local minima keeps it above
+        # the level (the exchange rounds add the minima that move to new samples).
         padded = np.vstack([np.full((1, d.shape[1]), np.inf), d, np.full((1, d.shape[1]), np.inf)])
         minimum = (d <= padded[:-2]) & (d <= padded[2:]) & (d < level)
-        keep = minimum.copy()
-        keep[1:] |= minimum[:-1]
-        keep[:-1] |= minimum[1:]
-        for i, c in zip(*np.nonzero(keep & (d < level + reach)), strict=True):
+        for i, c in zip(*np.nonzero(minimum), strict=True):
             rows.add((seg, float(sig[i]), int(c)))
+        # The true minimum of a pair lies between samples: add it where a parabola through the sampled
+        # minimum and its neighbours puts it (rounded, so that rows of nearby solves coincide).
+        for i, c in zip(*np.nonzero(minimum), strict=True):
+            if 0 < i < len(sig) - 1 and np.isfinite(d[i - 1, c]) and np.isfinite(d[i + 1, c]):
+                a, b, e = d[i - 1, c], d[i, c], d[i + 1, c]
+                curvature = a - 2.0 * b + e
+                if curvature > 0.0:
+                    shift = 0.5 * (a - e) / curvature  # in sample spacings, within [-0.5, 0.5]
+                    rows.add((seg, round(float(sig[i] + shift * (sig[1] - sig[0])), 6), int(c)))
     return rows, least
 
 
 def _solve(
-    prob: _Problem, q: NDArray[np.float64], rows: list[tuple[int, float, int]], settings: RefineSettings
+    prob: _Problem,
+    q: NDArray[np.float64],
+    rows: list[tuple[int, float, int]],
+    settings: RefineSettings,
+    radius: float = np.inf,
 ) -> NDArray[np.float64] | None:
-    """One SLSQP solve from q with the given clearance rows; the result projected onto the FK equality."""
+    """One SLSQP solve from q with the given clearance rows, the joints within ``radius`` of q [rad]; the
+    result projected onto the FK equality (None when the projection has no IK solution)."""
     prob.rows = rows
     prob._cache_x = None
     res = minimize(
         prob.f,
         prob.pack(q),
         jac=prob.grad,
-        bounds=prob.bounds(),
+        bounds=prob.bounds(q, radius),
         constraints=[
             {"type": "eq", "fun": prob.eq, "jac": prob.eq_jac},
             {"type": "ineq", "fun": prob.ineq, "jac": prob.ineq_jac},
@@ -467,30 +534,48 @@ def refine_target(
     if not clearance:
         q_free = _solve(prob, q0, [], settings)
         return evaluate_target(ws, q0 if q_free is None else q_free, objective, kind)
-    # Clearance constraints at the samples where a pair comes close, exchanged in rounds. Each solve starts
-    # from the last point whose motion kept the clearance: SLSQP linearises the distances there, where the
-    # pairs are apart and their gradients are exact; a solve that ends in collision only adds its close
-    # rows (and is discarded).
-    rows, _ = _close_rows(ws, q0, settings.constraint_samples, settings.activation)
+    # With the clearance: a trust-region sequence of SLSQP solves. The clearance rows are the pairs that
+    # come within ``activation`` of the threshold at the current point's motion samples (and at the
+    # kinematic optimum ``hint``, which shows where they bind), kept from round to round. A step is taken
+    # only if it keeps (or, from an infeasible start, improves) the exact clearance at the fine samples and
+    # does not raise the objective; otherwise the trust region shrinks. SLSQP alone would jump across
+    # obstacles that no row yet describes, since the problem is nearly linear.
+    rows, least = _close_rows(ws, q0, fine, settings.activation)
     rows |= extra_rows or set()
     if hint is not None:
         rows |= _close_rows(ws, hint, fine, settings.activation)[0]
-    q_ok = q_warm = q0
+    q = q0
+    value = evaluate_target(ws, q, objective, kind).value
+    radius = settings.trust_radius
+    rejected = 0
     for _ in range(settings.rounds):
-        q_new = _solve(prob, q_warm, sorted(rows), settings)
+        q_new = _solve(prob, q, sorted(rows), settings, radius)
         if q_new is None:
-            break
-        new_rows, least = _close_rows(ws, q_new, fine, settings.activation)
-        if least >= level:
-            q_ok = q_warm = q_new
-        elif least >= ws.problem.clearance_threshold - _WARM_DEPTH:
-            q_warm = q_new  # barely short: the next solve may start there (the pairs are still apart)
-        else:
-            q_warm = q_ok
-        if new_rows <= rows:
-            break
+            radius *= 0.5
+            continue
+        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation)
         rows |= new_rows
-    return evaluate_target(ws, q_ok, objective, kind)
+        new_value = evaluate_target(ws, q_new, objective, kind).value
+        feasible_step = new_least >= level and new_value <= value + 1e-12
+        restoring = least < level and new_least > least
+        if feasible_step or restoring:
+            moved = float(np.max(np.abs(q_new - q)))
+            converged = least >= level and value - new_value < settings.ftol_outer and moved < 0.5 * radius
+            q, least, value = q_new, new_least, new_value
+            if converged:
+                break
+            if moved > 0.5 * radius:
+                radius = min(2.0 * radius, np.pi)
+            rejected = 0
+        else:
+            radius *= 0.5
+            rejected += 1
+            # From a clear point a few rejected steps in a row mean a local minimum (up to the rows).
+            if radius < _MIN_RADIUS or (least >= level and rejected >= _MAX_REJECTED):
+                break
+    if least < level:
+        q = q0  # never got clear: the start itself (the caller's certificate decides about it)
+    return evaluate_target(ws, q, objective, kind)
 
 
 def evaluate_target(

@@ -161,15 +161,14 @@ def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int)
         ],
         axis=1,
     )  # (K, 2 (n - 1), 12)
-    ok = np.ones(k, dtype=bool)
-    # Targets and their end points first: most failures are there, and they spare the path samples.
-    order = np.r_[2 * len(sigma) - 1, len(sigma) - 1, np.arange(2 * len(sigma))]
-    for col in dict.fromkeys(order):
-        rows = np.flatnonzero(ok)
-        if rows.size == 0:
-            break
-        d = ws.clearance.distance_batch(configs[rows, col], cap=max(thr, 1e-6) * 1.0001).distance
-        ok[rows[d < thr]] = False
+    cap = max(thr, 1e-6) * 1.0001
+    # The targets first (most failures are there), then every other sample of the survivors in one call.
+    ok = ws.clearance.distance_batch(configs[:, -1], cap=cap).distance >= thr
+    rows = np.flatnonzero(ok)
+    if rows.size:
+        rest = configs[rows, :-1].reshape(-1, configs.shape[-1])
+        d = ws.clearance.distance_batch(rest, cap=cap).distance.reshape(rows.size, -1)
+        ok[rows[np.any(d < thr, axis=1)]] = False
     return ok
 
 
@@ -285,7 +284,7 @@ def _starts_of(
             # The envelope's DI may exceed the true distance by h/2: a start must be clear for Coal too, so
             # that the refinements start inside the feasible set.
             q = table.targets(np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES]))
-            if exact_clear(ws, q, search.exact_samples)[0]:
+            if search.exact_samples == 0 or exact_clear(ws, q, search.exact_samples)[0]:
                 kept.append(int(r))
         width *= 2
     starts = [

@@ -1,0 +1,197 @@
+"""How close every method gets to the best-known optimum, over many seeds (issue 9's targets table).
+
+For each case and method, ``--seeds`` seeded runs; prints per case and method the median and worst F (Table
+4's T + Path) beside the best-known F of ``--best-known`` (docs/results/best_known.json, from an independent
+search: ``scripts/best_known.py``), their gaps in %, the bi-layer's layer-1 objective (Eq. 11) beside its
+best-known value under the motion constraints, the median wall time and the failures. Writes ``runs.csv``,
+``summary.json`` (with seeds, settings and versions) and ``gaps.png`` (gap per run) to ``--out``.
+
+Example::
+
+    OPENBLAS_NUM_THREADS=1 python scripts/optimality.py --seeds 30 --out out/optimality
+    python scripts/optimality.py --cases case1 --methods direct --seeds 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+_REPO = Path(__file__).resolve().parents[1]
+_DEFAULT_CASES = [
+    "case1",
+    "case2",
+    "scenes/sceneA_blocked_sweep",
+    "scenes/sceneB_narrow_windows",
+    "scenes/sceneC_under_shelf",
+]
+
+
+def _best_known(path: Path) -> dict[str, dict[str, float]]:
+    if not path.is_file():
+        return {}
+    doc = json.loads(path.read_text())
+    out = {}
+    for name, entry in doc.get("cases", {}).items():
+        objectives = entry.get("objectives", {})
+        out[name] = {
+            "F": float(entry["F"]),
+            "fb1": float(objectives["fb1_motion"]["value"]) if "fb1_motion" in objectives else float("nan"),
+        }
+    return out
+
+
+def _gap(value: float, best: float) -> float:
+    return 100.0 * (value - best) / best
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--cases", nargs="+", default=_DEFAULT_CASES, help="case files or shipped names")
+    parser.add_argument("--methods", nargs="+", default=["direct", "single", "bilayer"])
+    parser.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 per case and method")
+    parser.add_argument("--best-known", type=Path, default=_REPO / "docs" / "results" / "best_known.json")
+    parser.add_argument("--out", type=Path, default=Path("out/optimality"))
+    args = parser.parse_args(argv)
+
+    import taccs
+    from taccs.errors import PlanningError
+    from taccs.planning.api import plan
+    from taccs.planning.result import software_versions
+
+    best = _best_known(args.best_known)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any]] = []
+    for spec in args.cases:
+        case = taccs.load_case(spec)
+        plan(case, seed=10_000)  # warm-up: imports and compiled kernels do not count
+        for method in args.methods:
+            for seed in range(args.seeds):
+                t0 = time.perf_counter()
+                try:
+                    p = plan(case, method=method, seed=seed)
+                except PlanningError as exc:
+                    rows.append(
+                        {"case": case.name, "method": method, "seed": seed, "ok": False, "error": str(exc)}
+                    )
+                    print(f"{case.name} {method} seed {seed}: FAILED {exc}", file=sys.stderr, flush=True)
+                    continue
+                layer1 = p.objectives.get("layer1", {}).get("refined", float("nan"))
+                rows.append(
+                    {
+                        "case": case.name,
+                        "method": method,
+                        "seed": seed,
+                        "ok": True,
+                        "F": p.F,
+                        "fb1": layer1,
+                        "wall": time.perf_counter() - t0,
+                        "min_clearance_exact_mm": 1e3 * p.min_clearance_exact,
+                    }
+                )
+                print(
+                    f"{case.name} {method:8s} seed {seed:3d}: F {p.F:.5f}  wall {rows[-1]['wall']:.2f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    with (args.out / "runs.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
+
+    summary = []
+    print(
+        f"\n{'case':24s} {'method':8s} {'best F':>9s} {'med F':>9s} {'worst F':>9s} {'med %':>7s} "
+        f"{'worst %':>8s} "
+        f"{'f_b1 best':>9s} {'med f_b1':>9s} {'worst %':>8s} {'wall/s':>7s} {'fail':>4s}"
+    )
+    for spec in dict.fromkeys((r["case"], r["method"]) for r in rows):
+        runs = [r for r in rows if (r["case"], r["method"]) == spec and r["ok"]]
+        fails = sum(1 for r in rows if (r["case"], r["method"]) == spec and not r["ok"])
+        ref = best.get(spec[0], {})
+        if not runs:
+            print(f"{spec[0]:24s} {spec[1]:8s} all {fails} runs failed")
+            continue
+        F = [r["F"] for r in runs]
+        fb1 = [r["fb1"] for r in runs]
+        item = {
+            "case": spec[0],
+            "method": spec[1],
+            "runs": len(runs),
+            "failures": fails,
+            "F_median": statistics.median(F),
+            "F_worst": max(F),
+            "F_best_known": ref.get("F"),
+            "wall_median": statistics.median(r["wall"] for r in runs),
+        }
+        best_f = ref.get("F", float("nan"))
+        line = f"{spec[0]:24s} {spec[1]:8s} {best_f:9.4f} {item['F_median']:9.4f} {item['F_worst']:9.4f}"
+        if "F" in ref:
+            item["F_gap_median_pct"] = _gap(item["F_median"], ref["F"])
+            item["F_gap_worst_pct"] = _gap(item["F_worst"], ref["F"])
+            line += f" {item['F_gap_median_pct']:7.3f} {item['F_gap_worst_pct']:8.3f}"
+        else:
+            line += f" {'':7s} {'':8s}"
+        if spec[1] == "bilayer" and fb1:
+            item["fb1_median"], item["fb1_worst"] = statistics.median(fb1), max(fb1)
+            item["fb1_best_known"] = ref.get("fb1")
+            gap = _gap(item["fb1_worst"], ref["fb1"]) if ref.get("fb1") == ref.get("fb1") else float("nan")
+            item["fb1_gap_worst_pct"] = gap
+            line += f" {ref.get('fb1', float('nan')):9.4f} {item['fb1_median']:9.4f} {gap:8.3f}"
+        else:
+            line += f" {'':9s} {'':9s} {'':8s}"
+        line += f" {item['wall_median']:7.2f} {fails:4d}"
+        print(line)
+        summary.append(item)
+    (args.out / "summary.json").write_text(
+        json.dumps(
+            {
+                "seeds": list(range(args.seeds)),
+                "cases": args.cases,
+                "summary": summary,
+                "versions": software_versions(),
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    _plot(rows, best, args.out / "gaps.png")
+    print(f"\nwritten: {args.out / 'runs.csv'}, {args.out / 'summary.json'}, {args.out / 'gaps.png'}")
+    return 0
+
+
+def _plot(rows: list[dict[str, Any]], best: dict[str, dict[str, float]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = list(dict.fromkeys((r["case"], r["method"]) for r in rows if r["ok"] and r["case"] in best))
+    if not groups:
+        return
+    fig, ax = plt.subplots(figsize=(max(6, 0.6 * len(groups)), 4))
+    data = [
+        [_gap(r["F"], best[c]["F"]) for r in rows if r["ok"] and (r["case"], r["method"]) == (c, m)]
+        for c, m in groups
+    ]
+    ax.boxplot(data)
+    ax.set_xticks(range(1, len(groups) + 1), [f"{c}\n{m}" for c, m in groups], rotation=60, fontsize=7)
+    ax.axhline(0.5, color="tab:orange", ls="--", lw=1, label="+0.5 %")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel("F above the best known [%]")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
