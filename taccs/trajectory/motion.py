@@ -5,7 +5,14 @@ configuration, then arm 2 moves while arm 1 holds its target (:meth:`Motion.two_
 joints from ``q_from`` to ``q_to`` along the straight line with the quintic time scaling of Eq. 9 over its
 ``duration``; joints that do not change stay at rest. The planners, the certification, the plan and the viewer
 all use this one object, so the geometry (samples along the path), the timing (Eq. 9 sampling, peaks) and the
-limits are computed in one place. Motions through via-points are longer sequences of the same segments.
+limits are computed in one place.
+
+Motions through via-points (:mod:`taccs.planning.viapoints`) are longer sequences of straight segments whose
+time law is the time-optimal rest-to-rest profile under the velocity and acceleration limits
+(:class:`TimedSegment`, computed by Ruckig with phase synchronisation, so every joint stays on the straight
+line). A segment of either kind answers the same questions (``at``, ``state``, ``time_at``, peaks), so the
+certification, the plan and the viewer treat them alike; :meth:`Motion.to_dict` / :meth:`Motion.from_dict`
+write and read them.
 
 Shapes: configurations (12,), samples (n, 12); times [s], angles [rad].
 """
@@ -30,7 +37,15 @@ from taccs.trajectory.quintic import (
     s_inverse,
 )
 
-__all__ = ["Motion", "MotionSample", "Segment", "fastest_two_arm_times", "two_arm_segments"]
+__all__ = [
+    "Motion",
+    "segment_from_dict",
+    "MotionSample",
+    "Segment",
+    "TimedSegment",
+    "fastest_two_arm_times",
+    "two_arm_segments",
+]
 
 
 class MotionSample(NamedTuple):
@@ -89,6 +104,207 @@ class Segment:
         """Per joint, 10 |d| / (sqrt 3 T^2), shape (12,) [rad/s^2]."""
         return peak_acceleration(self.q_from, self.q_to, self.duration)
 
+    def state(self, local_t: ArrayLike) -> MotionSample:
+        """q, v, a at times (n,) from the segment's start, each (n, 12) (Eq. 9)."""
+        t = np.asarray(local_t, dtype=float)
+        return MotionSample(
+            quintic_position(self.q_from, self.q_to, self.duration, t),
+            quintic_velocity(self.q_from, self.q_to, self.duration, t),
+            quintic_acceleration(self.q_from, self.q_to, self.duration, t),
+        )
+
+    def time_at(self, sigma: ArrayLike) -> NDArray[np.float64]:
+        """Times from the segment's start at which path parameters sigma (n,) are reached [s]."""
+        return self.duration * s_inverse(np.asarray(sigma, dtype=float))
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON: ``{"kind": "quintic", "q_from", "q_to", "duration"}``."""
+        return {
+            "kind": "quintic",
+            "q_from": self.q_from.tolist(),
+            "q_to": self.q_to.tolist(),
+            "duration": self.duration,
+        }
+
+
+def _limits(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    arr = _config(name, value)
+    if np.any(arr <= 0.0):
+        raise ValueError(f"{name} must be > 0 for every joint")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class TimedSegment:
+    """A straight joint-space segment with the time-optimal rest-to-rest profile under v / a limits.
+
+    Every joint follows ``q(t) = q_from + s(t) (q_to - q_from)`` with one scalar ``s`` rising from 0 to 1 with
+    a trapezoidal (or triangular) speed profile: the joints are phase-synchronised, so the path is exactly the
+    straight line (and its certificate is that of the line) and the slowest joint sets the duration. The
+    profile is Ruckig's (``Synchronization.Phase``, unbounded jerk: a second-order, velocity- and
+    acceleration-limited profile); it is rebuilt from the end points and limits, so the segment is plain data.
+
+    Attributes:
+        q_from, q_to: end configurations, shape (12,) [rad].
+        v_limit, a_limit: joint limits the profile is computed for, shape (12,) [rad/s, rad/s^2].
+        duration: the profile's duration [s] (computed).
+    """
+
+    q_from: NDArray[np.float64]
+    q_to: NDArray[np.float64]
+    v_limit: NDArray[np.float64]
+    a_limit: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_from", _config("TimedSegment.q_from", self.q_from))
+        object.__setattr__(self, "q_to", _config("TimedSegment.q_to", self.q_to))
+        object.__setattr__(self, "v_limit", _limits("TimedSegment.v_limit", self.v_limit))
+        object.__setattr__(self, "a_limit", _limits("TimedSegment.a_limit", self.a_limit))
+        d = self.stroke
+        moving = np.abs(d) > 0.0
+        if not np.any(moving):
+            object.__setattr__(self, "_sdot", 0.0)
+            object.__setattr__(self, "_sddot", 0.0)
+            object.__setattr__(self, "duration", 0.0)
+            return
+        # Limits of the scalar s: the joint with the least limit per unit stroke decides.
+        sdot = float(np.min(self.v_limit[moving] / np.abs(d[moving])))
+        sddot = float(np.min(self.a_limit[moving] / np.abs(d[moving])))
+        object.__setattr__(self, "_sdot", sdot)
+        object.__setattr__(self, "_sddot", sddot)
+        object.__setattr__(self, "duration", _ruckig_duration(d, self.v_limit, self.a_limit))
+        # Ruckig's phase-synchronised profile is the trapezoid of s; check its duration against the closed
+        # form so that sampling (closed form, vectorised) and the library agree.
+        closed = self._closed_duration()
+        if abs(closed - self.duration) > 1e-6 * max(1.0, closed):
+            raise RuntimeError(
+                f"TimedSegment: Ruckig's duration {self.duration:.9g} s differs from the phase-synchronised "
+                f"trapezoid's {closed:.9g} s"
+            )
+        object.__setattr__(self, "duration", closed)
+
+    def _closed_duration(self) -> float:
+        v, a = self._sdot, self._sddot
+        return 2.0 * np.sqrt(1.0 / a) if v * v / a >= 1.0 else 1.0 / v + v / a
+
+    @property
+    def stroke(self) -> NDArray[np.float64]:
+        """q_to - q_from, shape (12,) [rad]."""
+        return self.q_to - self.q_from
+
+    def at(self, sigma: ArrayLike) -> NDArray[np.float64]:
+        """Configurations at path parameters sigma in [0, 1], shape (n,) -> (n, 12) [rad]."""
+        sig = np.asarray(sigma, dtype=float)
+        return self.q_from + sig[..., None] * self.stroke
+
+    def _profile(self) -> tuple[float, float, float]:
+        """(peak s-speed reached, acceleration time, coast time) of the trapezoid of s."""
+        v, a = self._sdot, self._sddot
+        if v * v / a >= 1.0:  # triangle: the speed limit is not reached
+            return float(np.sqrt(a)), float(np.sqrt(1.0 / a)), 0.0
+        return v, v / a, 1.0 / v - v / a
+
+    def _s(self, t: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+        if self.duration == 0.0:
+            z = np.zeros_like(t)
+            return z, z, z
+        vp, ta, tc = self._profile()
+        a = self._sddot
+        t = np.clip(t, 0.0, self.duration)
+        t2 = ta + tc
+        s = np.where(
+            t < ta,
+            0.5 * a * t**2,
+            np.where(t < t2, 0.5 * a * ta**2 + vp * (t - ta), 1.0 - 0.5 * a * (self.duration - t) ** 2),
+        )
+        sd = np.where(t < ta, a * t, np.where(t < t2, vp, a * (self.duration - t)))
+        sdd = np.where(t < ta, a, np.where(t < t2, 0.0, -a))
+        return s, sd, sdd
+
+    def state(self, local_t: ArrayLike) -> MotionSample:
+        """q, v, a at times (n,) from the segment's start, each (n, 12)."""
+        s, sd, sdd = self._s(np.asarray(local_t, dtype=float))
+        d = self.stroke
+        return MotionSample(self.q_from + s[:, None] * d, sd[:, None] * d, sdd[:, None] * d)
+
+    def time_at(self, sigma: ArrayLike) -> NDArray[np.float64]:
+        """Times from the segment's start at which path parameters sigma (n,) are reached [s]."""
+        sig = np.clip(np.asarray(sigma, dtype=float), 0.0, 1.0)
+        if self.duration == 0.0:
+            return np.zeros_like(sig)
+        vp, ta, tc = self._profile()
+        a = self._sddot
+        s_a = 0.5 * a * ta**2
+        return np.where(
+            sig <= s_a,
+            np.sqrt(2.0 * sig / a),
+            np.where(
+                sig <= 1.0 - s_a,
+                ta + (sig - s_a) / vp,
+                self.duration - np.sqrt(np.maximum(2.0 * (1.0 - sig) / a, 0.0)),
+            ),
+        )
+
+    def peak_velocity(self) -> NDArray[np.float64]:
+        """Per joint, the profile's peak |velocity|, shape (12,) [rad/s]."""
+        return np.abs(self.stroke) * (self._profile()[0] if self.duration > 0 else 0.0)
+
+    def peak_acceleration(self) -> NDArray[np.float64]:
+        """Per joint, the profile's peak |acceleration|, shape (12,) [rad/s^2]."""
+        return np.abs(self.stroke) * self._sddot
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON: ``{"kind": "timed", "q_from", "q_to", "v_limit", "a_limit", "duration"}``."""
+        return {
+            "kind": "timed",
+            "q_from": self.q_from.tolist(),
+            "q_to": self.q_to.tolist(),
+            "v_limit": self.v_limit.tolist(),
+            "a_limit": self.a_limit.tolist(),
+            "duration": self.duration,
+        }
+
+
+def _ruckig_duration(stroke: NDArray, v_limit: NDArray, a_limit: NDArray) -> float:
+    """Duration of Ruckig's phase-synchronised rest-to-rest profile over ``stroke`` (12,) [s]."""
+    from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+
+    n = stroke.size
+    inp = InputParameter(n)
+    inp.current_position = [0.0] * n
+    inp.target_position = stroke.tolist()
+    inp.max_velocity = v_limit.tolist()
+    inp.max_acceleration = a_limit.tolist()
+    inp.max_jerk = [float("inf")] * n
+    inp.synchronization = Synchronization.Phase
+    traj = Trajectory(n)
+    result = Ruckig(n).calculate(inp, traj)
+    if result != Result.Working:
+        raise RuntimeError(f"Ruckig could not time the segment: {result}")
+    return float(traj.duration)
+
+
+def segment_from_dict(d: dict) -> Segment | TimedSegment:
+    """Inverse of ``Segment.to_dict`` / ``TimedSegment.to_dict``.
+
+    Raises:
+        ValueError: an unknown kind, a missing key, or a recorded duration that the data does not give.
+    """
+    kind = d.get("kind") if isinstance(d, dict) else None
+    try:
+        if kind == "quintic":
+            return Segment(d["q_from"], d["q_to"], float(d["duration"]))
+        if kind == "timed":
+            seg = TimedSegment(d["q_from"], d["q_to"], d["v_limit"], d["a_limit"])
+            if abs(seg.duration - float(d["duration"])) > 1e-9 * max(1.0, seg.duration):
+                raise ValueError(
+                    f"timed segment: recorded duration {d['duration']} s, the profile gives {seg.duration} s"
+                )
+            return seg
+    except KeyError as exc:
+        raise ValueError(f"segment lacks the key {exc.args[0]!r}") from None
+    raise ValueError(f"unknown segment kind {kind!r} (known: quintic, timed)")
+
 
 def two_arm_segments(q_start: ArrayLike, q_target: ArrayLike) -> tuple[tuple[NDArray, NDArray], ...]:
     """End configurations of Section 4's two segments: ((q_start, q_mid), (q_mid, q_target)).
@@ -126,7 +342,7 @@ class Motion:
         segments: the segments, each starting where the previous one ends.
     """
 
-    segments: tuple[Segment, ...]
+    segments: tuple[Segment | TimedSegment, ...]
 
     def __post_init__(self) -> None:
         segs = tuple(self.segments)
@@ -217,10 +433,7 @@ class Motion:
             m = k == i
             if not np.any(m):
                 continue
-            local = tt[m] - starts[i]
-            q[m] = quintic_position(seg.q_from, seg.q_to, seg.duration, local)
-            v[m] = quintic_velocity(seg.q_from, seg.q_to, seg.duration, local)
-            a[m] = quintic_acceleration(seg.q_from, seg.q_to, seg.duration, local)
+            q[m], v[m], a[m] = seg.state(tt[m] - starts[i])
         return MotionSample(q[0], v[0], a[0]) if scalar else MotionSample(q, v, a)
 
     def path_samples(self, n_per_segment: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -236,14 +449,43 @@ class Motion:
         if n != n_per_segment or n < 2:
             raise ValueError(f"n_per_segment must be an integer >= 2, got {n_per_segment}")
         sigma = np.linspace(0.0, 1.0, n)
-        tau = s_inverse(sigma)
         qs, ts = [], []
         t0 = 0.0
         for i, seg in enumerate(self.segments):
             keep = slice(0 if i == 0 else 1, None)
             qs.append(seg.at(sigma[keep]))
-            ts.append(t0 + seg.duration * tau[keep])
+            ts.append(t0 + seg.time_at(sigma[keep]))
             t0 += seg.duration
         t = np.concatenate(ts)
         t[-1] = self.duration
         return np.concatenate(qs), t
+
+    # ------------------------------------------------------------------------------------------ via-points
+    @property
+    def via_points(self) -> NDArray[np.float64]:
+        """The configurations where one segment ends and the next starts, shape (n_segments - 1, 12) [rad]."""
+        if len(self.segments) < 2:
+            return np.zeros((0, N_JOINTS))
+        return np.array([s.q_to for s in self.segments[:-1]])
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON: ``{"segments": [segment dicts]}`` (:func:`segment_from_dict` reads them)."""
+        return {"segments": [s.to_dict() for s in self.segments]}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Motion:
+        """Inverse of :meth:`to_dict`.
+
+        Raises:
+            ValueError: naming the segment at fault.
+        """
+        segs = d.get("segments") if isinstance(d, dict) else None
+        if not isinstance(segs, list) or not segs:
+            raise ValueError("a motion needs a non-empty list 'segments'")
+        out = []
+        for k, sd in enumerate(segs):
+            try:
+                out.append(segment_from_dict(sd))
+            except (ValueError, TypeError) as exc:
+                raise ValueError(f"segments[{k}]: {exc}") from None
+        return cls(tuple(out))
