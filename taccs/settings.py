@@ -30,6 +30,7 @@ __all__ = [
     "PlannerConfig",
     "RefineSettings",
     "SearchSettings",
+    "ViaPointSettings",
 ]
 
 
@@ -104,8 +105,9 @@ PAPER_LAYER1 = PSOSettings(w=0.8, phi=0.15, n_particles=15)
 PAPER_LAYER2 = PSOSettings(w=1.2, phi=0.15, n_particles=10)
 #: Best settings of Section 5 for the single optimisation (Eq. 8).
 PAPER_SINGLE = PSOSettings(w=0.8, phi=0.10, n_particles=10)
-#: The planning methods, by name: the default (the minimum of Eq. 8), then Algorithms A2 and A1.
-METHOD_NAMES = ("direct", "bilayer", "single")
+#: The planning methods, by name: the default (the minimum of Eq. 8), then Algorithms A2 and A1, then motions
+#: through via-points (taccs.planning.viapoints).
+METHOD_NAMES = ("direct", "bilayer", "single", "viapoints")
 #: The method used when none is named.
 DEFAULT_METHOD = "direct"
 #: The PSO layers a configuration holds.
@@ -229,6 +231,51 @@ class CertificationSettings:
             _check("CertificationSettings", name, getattr(self, name), 0.0)
 
 
+#: Optimal planners the via-point method can use after RRT-Connect (OMPL's names, lower case).
+VIAPOINT_PLANNERS = ("bitstar", "rrtstar", "informedrrtstar")
+
+
+@dataclass(frozen=True)
+class ViaPointSettings:
+    """Motions through via-points (:mod:`taccs.planning.viapoints`).
+
+    Attributes:
+        targets: the best this many targets (clear at the target and the hand-over) get a path search.
+        target_samples: frame-2 poses screened for those targets.
+        feasibility_time: RRT-Connect's budget per arm and target [s].
+        optimize_time: the optimal planner's budget per arm and target after a first path [s] (0: none).
+        planner: the optimal planner, one of :data:`VIAPOINT_PLANNERS` (path-length objective).
+        range: longest edge the planners add at once [rad] (short edges are certified cheaply, long ones
+            fail often in clutter).
+        edge_samples: samples an edge's certificate starts from (it bisects where needed).
+        straight: also run the default method (its refined straight motions, one screen round; slow where
+            every straight motion is blocked) and return the better; the screened targets' own straight
+            motions are always tried first.
+    """
+
+    targets: int = 4
+    target_samples: int = 2048
+    feasibility_time: float = 2.0
+    optimize_time: float = 0.3
+    planner: str = "bitstar"
+    range: float = 0.5
+    edge_samples: int = 5
+    straight: bool = False
+
+    def __post_init__(self) -> None:
+        _check("ViaPointSettings", "targets", self.targets, 1, integer=True)
+        _check("ViaPointSettings", "target_samples", self.target_samples, 1, integer=True)
+        _check("ViaPointSettings", "feasibility_time", self.feasibility_time, 0.0, strict=True)
+        _check("ViaPointSettings", "optimize_time", self.optimize_time, 0.0)
+        _check("ViaPointSettings", "range", self.range, 0.0, strict=True)
+        _check("ViaPointSettings", "edge_samples", self.edge_samples, 2, integer=True)
+        if self.planner not in VIAPOINT_PLANNERS:
+            raise ValueError(
+                f"ViaPointSettings.planner must be one of {', '.join(VIAPOINT_PLANNERS)}, "
+                f"got {self.planner!r}"
+            )
+
+
 def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
     out = {}
     for layer in PSO_LAYERS:
@@ -252,6 +299,7 @@ class PlannerConfig:
         search: the screen and the starts of the refinements.
         refine: the joint-space refinement.
         certification: the certificate of a returned motion.
+        viapoints: motions through via-points (method ``"viapoints"``).
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -265,6 +313,7 @@ class PlannerConfig:
     search: SearchSettings = field(default_factory=SearchSettings)
     refine: RefineSettings = field(default_factory=RefineSettings)
     certification: CertificationSettings = field(default_factory=CertificationSettings)
+    viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish: bool = True
     max_restarts: int = 5
     single_t_lower: float = 0.05
@@ -290,6 +339,7 @@ class PlannerConfig:
             "search": dataclasses.asdict(self.search),
             "refine": dataclasses.asdict(self.refine),
             "certification": dataclasses.asdict(self.certification),
+            "viapoints": dataclasses.asdict(self.viapoints),
             "polish": self.polish,
             "max_restarts": self.max_restarts,
             "single_t_lower": self.single_t_lower,
@@ -306,6 +356,7 @@ class PlannerConfig:
             search=SearchSettings(**d.get("search", {})),
             refine=RefineSettings(**d.get("refine", {})),
             certification=CertificationSettings(**d.get("certification", {})),
+            viapoints=ViaPointSettings(**d.get("viapoints", {})),
             polish=bool(d.get("polish", True)),
             max_restarts=int(d.get("max_restarts", 5)),
             single_t_lower=float(d.get("single_t_lower", 0.05)),

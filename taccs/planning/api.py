@@ -6,7 +6,9 @@
   screen, joint-space refinements and certification (:mod:`taccs.planning.direct`);
 * ``"bilayer"``: Algorithm A2, Eq. 14 (layer 1 minimises Eq. 11, layer 2 the times;
 :mod:`~taccs.planning.bilayer`);
-* ``"single"``: Algorithm A1, Eq. 10 (one PSO over the pose and both times; :mod:`~taccs.planning.single`).
+* ``"single"``: Algorithm A1, Eq. 10 (one PSO over the pose and both times; :mod:`~taccs.planning.single`);
+* ``"viapoints"``: each arm's motion through via-points (OMPL in joint space, Ruckig timing) when no straight
+  motion is free or one through via-points is better (:mod:`~taccs.planning.viapoints`).
 """
 
 from __future__ import annotations
@@ -25,13 +27,14 @@ from taccs.planning.finalize import finalize
 from taccs.planning.prechecks import run_prechecks
 from taccs.planning.result import Plan, load_plan
 from taccs.planning.single import plan_single
+from taccs.planning.viapoints import plan_viapoints
 from taccs.planning.workspace import Workspace
 from taccs.settings import DEFAULT_METHOD, METHOD_NAMES, PlannerConfig
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "Plan", "PlannerConfig", "load_plan", "plan", "plan_problem"]
 
 #: Planner methods by name (:data:`taccs.settings.METHOD_NAMES`).
-METHODS = dict(zip(METHOD_NAMES, (plan_direct, plan_bilayer, plan_single), strict=True))
+METHODS = dict(zip(METHOD_NAMES, (plan_direct, plan_bilayer, plan_single, plan_viapoints), strict=True))
 
 Progress = Callable[[str, int, float], None]
 

@@ -45,6 +45,8 @@ class Solution:
         iterations: per stage, its iteration (or evaluation) count.
         restarts: bi-layer: layer-1 re-runs caused by the global judgement.
         stats: counts worth reporting (poses screened, refinements, ...).
+        motion: the motion when it is not Section 4's two quintic segments (via-points, timed segments);
+            None for the straight two-arm motion with ``times``.
     """
 
     q_target: NDArray[np.float64]
@@ -57,6 +59,7 @@ class Solution:
     iterations: dict[str, int] = field(default_factory=dict)
     restarts: int = 0
     stats: dict[str, int] = field(default_factory=dict)
+    motion: Motion | None = None
 
 
 def finalize(
@@ -81,7 +84,11 @@ def finalize(
         raise PlanningError(
             f"{where}: target configuration outside the joint ranges", constraint="joint_range"
         )
-    motion = Motion.two_arm(qs, qt, *solution.times)
+    motion = solution.motion if solution.motion is not None else Motion.two_arm(qs, qt, *solution.times)
+    if solution.motion is not None and not (
+        np.array_equal(motion.q_start, qs) and np.allclose(motion.q_end, qt, rtol=0.0, atol=1e-12)
+    ):
+        raise PlanningError(f"{where}: the motion does not run from the start to the target", "feasibility")
     if not motion.within_limits(p.v_max, p.a_max):
         raise PlanningError(f"{where}: joint velocity / acceleration limits violated", constraint="limits")
     if motion.duration > p.T_max * (1 + 1e-12):
@@ -136,4 +143,5 @@ def finalize(
         wall_time=time.perf_counter() - t0,
         settings={"method": method, "case": p.to_dict(), "planner": config.to_dict()},
         versions=software_versions(),
+        timed_motion=solution.motion,
     )

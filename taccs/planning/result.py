@@ -10,6 +10,13 @@ JSON keys (format ``taccs.plan/1``; the viewer depends on the first group)::
     T_A1, T_A2, min_clearance, min_clearance_pair, settings, versions,
     T, objective, objectives, F, path_length, v_max, a_max, min_clearance_exact, min_clearance_exact_pair,
     min_self_distance, frame2_pose, frame2_pose_names, branch, history, iterations, restarts, wall_time, units
+
+A plan whose motion is not Section 4's two quintic segments (a motion through via-points, method
+``"viapoints"``) is written as format ``taccs.plan/2``: the same keys plus ``motion``
+(``{"segments": [...]}``, :meth:`taccs.trajectory.motion.Motion.to_dict`) and ``via_points`` (the
+configurations where segments meet, for readers and viewers). T_A1 / T_A2 are then the durations of the arm-1 / arm-2 segments and Path the
+travelled joint path. Straight plans stay ``taccs.plan/1``; both formats are read. (A /1 reader must not
+replay a via-point plan as a straight line, hence the new tag.)
 """
 
 from __future__ import annotations
@@ -29,6 +36,8 @@ from taccs.trajectory.motion import Motion, MotionSample
 
 __all__ = [
     "FORMAT",
+    "FORMATS",
+    "FORMAT_MOTION",
     "FRAME2_POSE_NAMES",
     "UNITS",
     "Plan",
@@ -37,8 +46,12 @@ __all__ = [
     "software_versions",
 ]
 
-#: Format tag of the plan JSON.
+#: Format tag of the plan JSON (straight two-arm motions).
 FORMAT = "taccs.plan/1"
+#: Format tag of a plan with an explicit motion (via-points, timed segments).
+FORMAT_MOTION = "taccs.plan/2"
+#: Formats :meth:`Plan.from_dict` reads.
+FORMATS = (FORMAT, FORMAT_MOTION)
 #: Names and order of the frame-2 pose variables (Eq. 2).
 FRAME2_POSE_NAMES = ("dx", "dy", "dz", "alpha", "beta", "gamma")
 #: Units of the JSON's numeric fields.
@@ -134,6 +147,7 @@ class Plan:
         wall_time: planning time [s].
         settings: every setting used (case limits, PSO, objective, planner), plain data.
         versions: software versions (:func:`software_versions`).
+        timed_motion: the motion when it is not Section 4's two quintic segments (via-points), else None.
     """
 
     method: str
@@ -168,6 +182,7 @@ class Plan:
     settings: dict[str, Any]
     versions: dict[str, str]
     frame2_pose_names: tuple[str, ...] = FRAME2_POSE_NAMES
+    timed_motion: Motion | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q_start", _arr(self.q_start, (12,), "q_start"))
@@ -191,8 +206,16 @@ class Plan:
 
     @property
     def motion(self) -> Motion:
-        """The motion: arm 1 over [0, T_A1], then arm 2 over [T_A1, T] (Eq. 9)."""
+        """The motion: arm 1 over [0, T_A1], then arm 2 over [T_A1, T] (Eq. 9, or through via-points)."""
+        if self.timed_motion is not None:
+            return self.timed_motion
         return Motion.two_arm(self.q_start, self.q_target, self.T_A1, self.T_A2)
+
+    @property
+    def via_points(self) -> NDArray[np.float64]:
+        """Configurations where the motion's segments meet, shape (k, 12) [rad] (k = 1 for a straight plan:
+        the hand-over from arm 1 to arm 2)."""
+        return self.motion.via_points
 
     def sample(self, t: ArrayLike) -> NDArray[np.float64]:
         """Configuration at time(s) t in [0, T] [s]: shape (12,) for a scalar, (n, 12) for (n,) [rad]."""
@@ -205,8 +228,11 @@ class Plan:
     # ------------------------------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The JSON document as a dict (format :data:`FORMAT`)."""
+        extra: dict[str, Any] = {}
+        if self.timed_motion is not None:
+            extra = {"motion": self.timed_motion.to_dict(), "via_points": self.via_points.tolist()}
         return {
-            "format": FORMAT,
+            "format": FORMAT if self.timed_motion is None else FORMAT_MOTION,
             "robot": {"name": self.robot_name, "urdf": self.robot_urdf, "sha256": self.robot_sha256},
             "case": {"name": self.case_name, "path": self.case_path, "sha256": self.case_sha256},
             "method": self.method,
@@ -239,6 +265,7 @@ class Plan:
             "settings": self.settings,
             "versions": self.versions,
             "units": UNITS,
+            **extra,
         }
 
     def to_json(self, path: str | Path) -> Path:
@@ -255,10 +282,11 @@ class Plan:
         Raises:
             ValueError: wrong ``format`` or a missing key (the message names it and ``source``).
         """
-        if not isinstance(d, dict) or d.get("format") != FORMAT:
+        if not isinstance(d, dict) or d.get("format") not in FORMATS:
             got = d.get("format") if isinstance(d, dict) else type(d).__name__
-            raise ValueError(f"{source}: not a taccs plan (format {got!r}, expected {FORMAT!r})")
+            raise ValueError(f"{source}: not a taccs plan (format {got!r}, expected one of {FORMATS})")
         try:
+            motion = Motion.from_dict(d["motion"]) if d["format"] == FORMAT_MOTION else None
             return cls(
                 method=d["method"],
                 seed=d["seed"],
@@ -292,6 +320,7 @@ class Plan:
                 wall_time=float(d["wall_time"]),
                 settings=d["settings"],
                 versions=d["versions"],
+                timed_motion=motion,
             )
         except KeyError as exc:
             raise ValueError(f"{source}: plan JSON lacks the key {exc.args[0]!r}") from None

@@ -210,12 +210,24 @@ def verify_document(doc: dict[str, Any], source: str = "<plan>") -> dict[str, An
     Raises:
         PlanFileError: ``check="format"`` or ``"finite"``, naming the field.
     """
-    from taccs.planning.result import FORMAT, FRAME2_POSE_NAMES
+    from taccs.planning.result import FORMAT_MOTION, FORMATS, FRAME2_POSE_NAMES
+    from taccs.trajectory.motion import Motion
 
     d = _Doc(doc, source)
-    if doc.get("format") != FORMAT:
-        _fail(source, "format", f"not a taccs plan (format {_short(doc.get('format'))}, expected {FORMAT!r})")
-    out: dict[str, Any] = {"format": FORMAT}
+    fmt = doc.get("format")
+    if fmt not in FORMATS:
+        _fail(
+            source, "format", f"not a taccs plan (format {_short(fmt)}, expected one of {', '.join(FORMATS)})"
+        )
+    out: dict[str, Any] = {"format": fmt}
+    if fmt == FORMAT_MOTION:
+        try:
+            motion = Motion.from_dict(d.get("motion"))
+        except (ValueError, TypeError) as exc:
+            d.fail("motion", str(exc))
+        if not all(np.all(np.isfinite(s.q_from)) and np.isfinite(s.duration) for s in motion.segments):
+            d.fail("motion", "every segment must be finite", check="finite")
+        out["motion"] = doc["motion"]
     out["robot"] = {
         "name": d.text("robot.name"),
         "urdf": d.text("robot.urdf", optional=True),
@@ -349,7 +361,16 @@ def _check_limits(plan: Any, s: dict[str, Any], source: str) -> None:
                 f"joint {j + 1}'s peak {label} {math.degrees(peak[j]):.4f} deg/s{sq} exceeds the "
                 f"recorded limit {math.degrees(limit[j]):.4f} deg/s{sq}",
             )
-    path = float(np.sum(np.abs(plan.q_target - plan.q_start)))
+    if not (
+        np.allclose(traj.q_start, plan.q_start, rtol=0.0, atol=1e-12)
+        and np.allclose(traj.q_end, plan.q_target, rtol=0.0, atol=1e-12)
+    ):
+        _fail(source, "limits", "the motion does not run from q_start to q_target")
+    if abs(traj.duration - T) > DERIVED_RTOL * max(1.0, T):
+        _fail(
+            source, "limits", f"T_A1 + T_A2 = {T:.9g} s but the motion's segments last {traj.duration:.9g} s"
+        )
+    path = traj.path_length
     derived = {
         "path_length": path,
         "F": T + path,
