@@ -14,9 +14,9 @@ JSON keys (format ``taccs.plan/1``; the viewer depends on the first group)::
 A plan whose motion is not Section 4's two quintic segments (a motion through via-points, method
 ``"viapoints"``) is written as format ``taccs.plan/2``: the same keys plus ``motion``
 (``{"segments": [...]}``, :meth:`taccs.trajectory.motion.Motion.to_dict`) and ``via_points`` (the
-configurations where segments meet, for readers and viewers). T_A1 / T_A2 are then the durations of the arm-1 / arm-2 segments and Path the
-travelled joint path. Straight plans stay ``taccs.plan/1``; both formats are read. (A /1 reader must not
-replay a via-point plan as a straight line, hence the new tag.)
+configurations where segments meet, for readers and viewers). T_A1 / T_A2 are then the durations of the
+arm-1 / arm-2 segments and Path the travelled joint path. Straight plans stay ``taccs.plan/1``; both
+formats are read. (A /1 reader must not replay a via-point plan as a straight line, hence the new tag.)
 """
 
 from __future__ import annotations
