@@ -1,0 +1,174 @@
+"""Motions through via-points (method "viapoints"): timed segments, a plan on a blocked scene, JSON, failures."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import taccs
+from taccs.collision.reference import exact_distance_batch
+from taccs.data import CONFIGS_DIR
+from taccs.errors import PlanningError
+from taccs.planning.api import plan_problem
+from taccs.planning.result import FORMAT, FORMAT_MOTION, Plan, load_plan
+from taccs.planning.viapoints import plan_viapoints
+from taccs.planning.workspace import Workspace
+from taccs.settings import ViaPointSettings
+from taccs.trajectory.motion import Motion, Segment, TimedSegment
+
+SCENE = CONFIGS_DIR / "scenes" / "viapoint_canopy.yaml"
+V = np.full(12, np.radians(120.0))
+A = np.full(12, np.radians(200.0))
+
+
+# ------------------------------------------------------------------------------------------ timed segments
+@pytest.mark.parametrize("stroke", [0.05, 0.4, 2.0, 3.0])
+def test_timed_segment_is_the_time_optimal_trapezoid(stroke: float) -> None:
+    q0 = np.zeros(12)
+    q1 = q0.copy()
+    q1[[0, 3, 7]] = (stroke, -0.5 * stroke, 0.25 * stroke)
+    seg = TimedSegment(q0, q1, V, A)
+    v, a = V[0], A[0]
+    # Joint 1 has the largest stroke and decides: bang-bang or bang-coast-bang.
+    expect = 2.0 * np.sqrt(stroke / a) if stroke <= v * v / a else stroke / v + v / a
+    assert seg.duration == pytest.approx(expect, rel=1e-9)
+    assert seg.duration < _quintic_min(stroke)
+    m = Motion((seg,))
+    t = np.linspace(0.0, seg.duration, 2001)
+    s = m.sample(t)
+    np.testing.assert_allclose(s.q[0], q0, atol=1e-12)
+    np.testing.assert_allclose(s.q[-1], q1, atol=1e-12)
+    # On the straight line at every instant (phase synchronised), within the limits.
+    sig = s.q[:, 0] / stroke
+    np.testing.assert_allclose(s.q, seg.at(sig), atol=1e-12)
+    assert np.all(np.abs(s.v) <= V * (1 + 1e-9)) and np.all(np.abs(s.a) <= A * (1 + 1e-9))
+    # Velocity is the derivative of position (finite differences, away from the switching instants).
+    dq = np.gradient(s.q[:, 0], t)
+    assert np.max(np.abs(dq - s.v[:, 0])) < 1e-2 * v
+    assert m.peak_velocity()[0] == pytest.approx(np.max(np.abs(s.v[:, 0])), rel=1e-3)
+    # Path samples carry the times at which the profile reaches them.
+    q, ts = m.path_samples(9)
+    np.testing.assert_allclose(m.sample(ts).q, q, atol=1e-12)
+
+
+def _quintic_min(stroke: float) -> float:
+    """Eq. 9's shortest duration of the same stroke (the timed profile is never slower)."""
+    return max(15 * stroke / (8 * V[0]), np.sqrt(10 * stroke / (np.sqrt(3) * A[0]))) + 1e-12
+
+
+def test_motion_dict_round_trip_and_refusals() -> None:
+    q0, q1, q2 = np.zeros(12), np.r_[0.3, np.zeros(11)], np.r_[0.3, np.zeros(5), 0.2, np.zeros(5)]
+    m = Motion((TimedSegment(q0, q1, V, A), Segment(q1, q2, 0.7)))
+    back = Motion.from_dict(json.loads(json.dumps(m.to_dict())))
+    t = np.linspace(0.0, m.duration, 50)
+    np.testing.assert_array_equal(back.sample(t).q, m.sample(t).q)
+    np.testing.assert_array_equal(m.via_points, [q1])
+    bad = m.to_dict()
+    bad["segments"][0]["duration"] = 0.1
+    with pytest.raises(ValueError, match=r"segments\[0\].*duration"):
+        Motion.from_dict(bad)
+    bad["segments"][0]["kind"] = "spline"
+    with pytest.raises(ValueError, match="unknown segment kind"):
+        Motion.from_dict(bad)
+
+
+# ------------------------------------------------------------------------------------ a via-point plan
+@pytest.fixture(scope="module")
+def scene():
+    return taccs.load_case(SCENE)
+
+
+@pytest.fixture(scope="module")
+def workspace(scene) -> Workspace:
+    return Workspace.build(
+        scene.problem, scene.robot, clearance=scene.clearance_model, reference=scene.reference_model
+    )
+
+
+def _config(scene, **changes):
+    vs = dataclasses.replace(ViaPointSettings(), targets=1, optimize_time=0.0, **changes)
+    return scene.planner_config.replace(viapoints=vs)
+
+
+@pytest.fixture(scope="module")
+def plan(scene, workspace) -> Plan:
+    return plan_problem(
+        workspace, _config(scene, feasibility_time=4.0), "viapoints", seed=0, case_path=scene.path
+    )
+
+
+def test_scene_has_no_free_straight_motion(scene, workspace) -> None:
+    # The default method's screen finds no target with sampled-clear straight motions (the scene's claim).
+    cfg = scene.planner_config
+    cfg = cfg.replace(search=dataclasses.replace(cfg.search, samples=1024, max_samples=1024))
+    with pytest.raises(PlanningError) as err:
+        plan_problem(workspace, cfg, "direct", seed=0)
+    assert err.value.constraint == "clearance"
+
+
+def test_viapoint_plan_is_safe_and_within_limits(scene, plan) -> None:
+    p = scene.problem
+    m = plan.motion
+    assert plan.method == "viapoints" and len(m.segments) > 2 and plan.via_points.shape[0] >= 2
+    # Coal's exact distance at dense samples of the timed path.
+    t = np.linspace(0.0, plan.T, 600)
+    q = plan.sample(t)
+    d = exact_distance_batch(scene, q).distance
+    assert d.min() >= p.clearance_threshold
+    assert plan.min_clearance >= p.clearance_threshold and plan.min_clearance <= d.min() + 1e-9
+    # Limits from the timed profile itself.
+    s = plan.sample_full(t)
+    assert np.all(np.abs(s.v) <= p.v_max * (1 + 1e-9)) and np.all(np.abs(s.a) <= p.a_max * (1 + 1e-9))
+    assert plan.T <= p.T_max
+    # Two phases: arm 2 holds its start while arm 1 moves, arm 1 holds its target while arm 2 moves.
+    arm2_early = plan.sample(np.linspace(0.0, plan.T_A1, 50))[:, 6:]
+    arm1_late = plan.sample(np.linspace(plan.T_A1, plan.T, 50))[:, :6]
+    np.testing.assert_allclose(arm2_early, np.broadcast_to(p.q_start[6:], arm2_early.shape), atol=1e-12)
+    np.testing.assert_allclose(arm1_late, np.broadcast_to(plan.q_target[:6], arm1_late.shape), atol=1e-12)
+    # FK of the target.
+    _, T3 = scene.robot.fk(plan.q_target)
+    np.testing.assert_allclose(T3, p.target, atol=1e-9)
+    # Table 4's F with the travelled path.
+    path = sum(np.abs(seg.stroke).sum() for seg in m.segments)
+    assert plan.path_length == pytest.approx(path) and plan.F == pytest.approx(plan.T + path)
+
+
+def test_viapoint_plan_json_round_trip(plan, tmp_path) -> None:
+    out = plan.to_json(tmp_path / "vp.json")
+    doc = json.loads(out.read_text())
+    assert doc["format"] == FORMAT_MOTION and len(doc["via_points"]) == len(plan.motion.segments) - 1
+    back = load_plan(out)
+    assert back.verification.verified, back.verification.reason
+    t = np.linspace(0.0, plan.T, 77)
+    np.testing.assert_allclose(back.sample(t), plan.sample(t), atol=1e-12)
+    # A hand-edited motion that no longer ends at q_target is refused by the limits check.
+    doc["motion"]["segments"] = doc["motion"]["segments"][:-1]
+    doc["T_A2"] = doc["T_A2"]
+    (tmp_path / "cut.json").write_text(json.dumps(doc))
+    with pytest.raises(taccs.PlanFileError) as err:
+        load_plan(tmp_path / "cut.json")
+    assert err.value.check == "limits"
+
+
+def test_straight_plans_keep_format_1(plan) -> None:
+    straight = dataclasses.replace(plan, timed_motion=None)
+    assert straight.to_dict()["format"] == FORMAT and "motion" not in straight.to_dict()
+
+
+# ----------------------------------------------------------------------------------------- failures
+def test_failure_no_target_clear(scene, workspace) -> None:
+    ws = dataclasses.replace(workspace, problem=scene.problem.replace(clearance_threshold=0.8))
+    with pytest.raises(PlanningError, match="no target is reachable and clear") as err:
+        plan_viapoints(ws, _config(scene, target_samples=256), np.random.default_rng(0))
+    assert err.value.constraint == "target_clearance"
+
+
+def test_failure_no_path_within_budget(scene, workspace) -> None:
+    with pytest.raises(PlanningError, match=r"no collision-free path .* time budget \(0.001 s") as err:
+        plan_viapoints(
+            workspace, _config(scene, feasibility_time=1e-3, target_samples=256), np.random.default_rng(0)
+        )
+    assert err.value.constraint == "no_path"
