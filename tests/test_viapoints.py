@@ -1,4 +1,4 @@
-"""Motions through via-points (method "viapoints"): timed segments, a plan on a blocked scene, JSON, failures."""
+"""Motions through via-points ("viapoints"): timed segments, a plan on a blocked scene, JSON, failures."""
 
 from __future__ import annotations
 
