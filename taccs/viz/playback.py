@@ -30,6 +30,8 @@ from taccs.viz.scene import Viewer, build_scene, open_viewer, recording_viewer, 
 logger = logging.getLogger(__name__)
 
 PLAN_FORMAT = "taccs.plan/1"
+#: Format of a plan with an explicit motion (via-points; taccs.planning.result.FORMAT_MOTION).
+PLAN_FORMAT_MOTION = "taccs.plan/2"
 #: The Plan fields the viewer reads.
 PLAN_FIELDS = ("format", "robot", "case", "q_start", "q_target", "T_A1", "T_A2")
 #: Default animation sample rate [frames per second].
@@ -81,8 +83,16 @@ def read_plan(plan_or_path: Any) -> dict[str, Any]:
     missing = [f for f in PLAN_FIELDS if f not in data]
     if missing:
         raise ViewerError(f"{source}: missing field(s) {', '.join(missing)}")
-    if data["format"] != PLAN_FORMAT:
-        raise ViewerError(f"{source}: field format is {data['format']!r}, expected {PLAN_FORMAT!r}")
+    if data["format"] not in (PLAN_FORMAT, PLAN_FORMAT_MOTION):
+        raise ViewerError(
+            f"{source}: field format is {data['format']!r}, "
+            f"expected {PLAN_FORMAT!r} or {PLAN_FORMAT_MOTION!r}"
+        )
+    if data["format"] == PLAN_FORMAT_MOTION:
+        try:
+            data["_motion"] = Motion.from_dict(data.get("motion"))
+        except (ValueError, TypeError) as exc:
+            raise ViewerError(f"{source}: field motion: {exc}") from None
     for key in ("q_start", "q_target"):
         q = np.asarray(data[key], dtype=float) if _is_numeric_list(data[key]) else np.array([])
         if q.shape != (_N_JOINTS,) or not np.isfinite(q).all():
@@ -131,8 +141,14 @@ def plan_motion(plan: Mapping[str, Any], fps: float = DEFAULT_FPS) -> tuple[np.n
         raise ValueError(f"fps must be > 0, got {fps!r}")
     t1, t2 = plan["T_A1"], plan["T_A2"]
     total = t1 + t2
-    t = np.unique(np.concatenate([np.arange(0.0, total, 1.0 / fps), [t1, total]]))
-    motion = Motion.two_arm(np.asarray(plan["q_start"], float), np.asarray(plan["q_target"], float), t1, t2)
+    motion = plan.get("_motion")
+    if motion is None:
+        motion = Motion.two_arm(
+            np.asarray(plan["q_start"], float), np.asarray(plan["q_target"], float), t1, t2
+        )
+    # Every segment's end (the via-points) is a frame, so the replay passes through them.
+    ends = np.cumsum(motion.durations)
+    t = np.unique(np.concatenate([np.arange(0.0, total, 1.0 / fps), [t1, total], ends[ends <= total]]))
     return t, motion.sample(np.clip(t, 0.0, motion.duration)).q
 
 
