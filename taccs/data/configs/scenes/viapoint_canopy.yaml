@@ -3,7 +3,9 @@
 # (taccs.planning.screening: every IK branch pair of 1024 frame-2 poses over the bounds box, kept when the
 # target and the hand-over configuration are clear for the envelope and for Coal), 64 targets are
 # clear, and none of them has straight motions whose envelope DI >= 50 mm at 17 samples per segment
-# (scripts/bench_viapoints.py --show-blocked repeats the check); `taccs plan` (direct) raises PlanningError.
+# (scripts/bench_viapoints.py --show-blocked repeats the check). CAVEAT (measured later): the default method's
+# larger screens (2048+ poses) and refinements do find a few free straight motions in the canopy scenes;
+# scripts/bench_viapoints.py prints their F beside the via-point F.
 
 name: viapoint_canopy
 description: >
