@@ -402,7 +402,9 @@ def test_package_data_is_declared_for_the_wheel() -> None:
     patterns = project["tool"]["setuptools"]["package-data"]["taccs.data"]
     from taccs import data
 
-    for pattern, example in zip(patterns, ("taccs.urdf", "case1.yaml", "table3.yaml"), strict=True):
+    for pattern, example in zip(
+        patterns, ("taccs.urdf", "case1.yaml", "table3.yaml", "viapoint_canopy.yaml"), strict=True
+    ):
         assert any(p.name == example for p in data.DATA_DIR.glob(pattern)), pattern
     # the repository paths of a clone still work (links to the package data)
     assert (ROOT / "urdf" / "taccs.urdf").resolve() == data.urdf_path().resolve()
