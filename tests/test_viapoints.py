@@ -89,14 +89,15 @@ def workspace(scene) -> Workspace:
 
 
 def _config(scene, **changes):
-    vs = dataclasses.replace(ViaPointSettings(), targets=1, optimize_time=0.0, **changes)
+    changes = {"targets": 1, **changes}
+    vs = dataclasses.replace(ViaPointSettings(), optimize_time=0.0, **changes)
     return scene.planner_config.replace(viapoints=vs)
 
 
 @pytest.fixture(scope="module")
 def plan(scene, workspace) -> Plan:
     return plan_problem(
-        workspace, _config(scene, feasibility_time=4.0), "viapoints", seed=0, case_path=scene.path
+        workspace, _config(scene, feasibility_time=6.0, targets=3), "viapoints", seed=0, case_path=scene.path
     )
 
 
