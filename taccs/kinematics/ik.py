@@ -21,10 +21,13 @@ the rotation between J4 and J6 is arbitrary and ``q_4 = 0`` is chosen; at the sh
 centre on the J1 axis) ``q_1`` is arbitrary and ``q_1 = 0`` is chosen. Branches that coincide (the two
 signs of a sub-problem at a singularity, or a double root of sub-problem 3 at full stretch) are reported once.
 
-Two implementations share one sequence of floating-point operations: :func:`ik_batch` (numpy over the
-batch, for the planners) and :func:`ik` (one pose, scalar Python in :mod:`taccs.kinematics._scalar_ik`,
-~20 us instead of ~0.5 ms for numpy with N = 1). Their solutions agree to the ulp (``atan2`` of numpy and
-of ``math`` may round differently in the last bit), singular cases included.
+Three implementations share one sequence of floating-point operations: the numpy reference
+:func:`ik_batch_reference` (over a batch), the scalar Python reference :func:`ik_reference` (one pose,
+:mod:`taccs.kinematics._scalar_ik`, ~20 us instead of ~0.5 ms for numpy with N = 1), and the numba kernels of
+:mod:`taccs.kinematics._compiled_ik`, which :func:`ik_batch` and :func:`ik` run once they are compiled
+(:mod:`taccs._jit`: in the background on a machine's first use, the references serving meanwhile). Their
+solutions agree to the ulp (``atan2`` of numpy and of ``math`` may round differently in the last bit),
+singular cases included.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from taccs.errors import RobotDescriptionError
-from taccs.kinematics import _scalar_ik
+from taccs.kinematics import _ik_kernels, _scalar_ik
 from taccs.kinematics.screws import check_transform
 from taccs.kinematics.subproblems import (
     DEGENERATE_TOLERANCE,
@@ -319,7 +322,28 @@ def ik_batch(
 
     Raises:
         InvalidTransformError: (a ValueError) a pose is not a rigid transform.
+
+    Runs as one compiled call (:func:`taccs.kinematics._compiled_ik.arm_batch`, ~0.3 us per pose) once numba
+    has it (see :mod:`taccs._jit`), else as numpy (:func:`ik_batch_reference`, in chunks of ``chunk``
+    poses); the two agree to ~1e-15 rad.
     """
+    kernel = _ik_kernels.ARM_BATCH.get()
+    if kernel is not None:
+        out = _ik_batch_compiled(kernel, T_ee_in_base, kernel_params(geom, lower, upper), check)
+        if out is not None:
+            return out
+    return ik_batch_reference(geom, T_ee_in_base, lower, upper, check, chunk)
+
+
+def ik_batch_reference(
+    geom: ArmGeometry,
+    T_ee_in_base: ArrayLike,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    check: bool = True,
+    chunk: int = CHUNK_SIZE,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`ik_batch` in numpy (the reference of the compiled kernel, and its fallback); same arguments."""
     T = check_transform(T_ee_in_base, "T_ee_in_base") if check else np.asarray(T_ee_in_base, dtype=float)
     if T.ndim == 2:
         T = T[None]
@@ -489,6 +513,55 @@ def _subproblem2_args(u1, u2, un, v1, v2, vn):  # noqa: ANN001, ANN202 - private
     return y1, x1, y2, x2, ok, double
 
 
+def kernel_params(geom: ArmGeometry, lower: ArrayLike, upper: ArrayLike) -> NDArray[np.float64]:
+    """The numbers of one arm for the compiled IK (:mod:`taccs.kinematics._compiled_ik`), shape (71,).
+
+    ``geom.scalar_constants`` (58), then the limits widened by :data:`LIMIT_TOLERANCE` [rad] (6 lower,
+    6 upper), then 1.0 if the limits are tested, 0.0 for full-circle limits (+-pi, as :func:`ik_batch`).
+    """
+    bounds = _scalar_ik.limit_bounds(lower, upper, LIMIT_TOLERANCE)
+    if bounds is None:
+        return np.array([*geom.scalar_constants, *([0.0] * 12), 0.0])
+    return np.array([*geom.scalar_constants, *bounds[0], *bounds[1], 1.0])
+
+
+def _batch_poses(T: ArrayLike, name: str, check: bool) -> tuple[NDArray[np.float64], bool]:
+    """Poses as a C-ordered float64 array (N, 4, 4) for a compiled kernel, and whether it must check them.
+
+    A float64 array of the right shape goes straight to the kernel, which checks it in the arithmetic of
+    ``check_transform``; anything else is converted (and, if ``check``, validated) by ``check_transform``.
+    """
+    if type(T) is np.ndarray and T.dtype == np.float64 and T.ndim in (2, 3) and T.shape[-2:] == (4, 4):
+        arr, to_check = T, check
+    elif check:
+        arr, to_check = check_transform(T, name), False
+    else:
+        arr, to_check = np.asarray(T, dtype=float), False
+    if arr.ndim == 2:
+        arr = arr[None]
+    return np.ascontiguousarray(arr), to_check
+
+
+def _ik_batch_compiled(
+    kernel, T_ee_in_base: ArrayLike, params: NDArray[np.float64], check: bool
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:  # noqa: ANN001
+    """:func:`ik_batch` by the compiled kernel ``kernel`` (``_compiled_ik.arm_batch``); ``None`` for unchecked
+    poses of a shape other than (N, 4, 4) (the reference decides what they give)."""
+    T, to_check = _batch_poses(T_ee_in_base, "T_ee_in_base", check)
+    if T.ndim != 3 or T.shape[1:] != (4, 4):
+        return None
+    n = T.shape[0]
+    q = np.empty((n, N_BRANCHES, 6))
+    valid = np.empty((n, N_BRANCHES), dtype=bool)
+    if kernel(T, params, q, valid, to_check) >= 0:
+        # A pose failed the kernel's check: check_transform raises its usual error (or, in the corner case
+        # where only the kernel's finiteness test (an overflowing sum) failed, accepts, and the poses are
+        # solved unchecked).
+        check_transform(T_ee_in_base, "T_ee_in_base")
+        kernel(T, params, q, valid, False)
+    return q, valid
+
+
 def dedupe_solutions(q: ArrayLike, tolerance: float = DEDUPE_TOLERANCE) -> NDArray[np.float64]:
     """Drop solutions equal (mod 2 pi, to ``tolerance`` [rad] per joint) to an earlier one; shape (k, n)."""
     q = np.asarray(q, dtype=float)
@@ -501,9 +574,10 @@ def dedupe_solutions(q: ArrayLike, tolerance: float = DEDUPE_TOLERANCE) -> NDArr
 def ik(geom: ArmGeometry, T_ee_in_base: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> NDArray[np.float64]:
     """All analytic IK solutions of one arm for one pose (Section 2).
 
-    Scalar code on Python floats (:mod:`taccs.kinematics._scalar_ik`), ~100x faster for one pose than the
-    batched numpy code with N = 1, and with the same solutions in the same order as
-    ``dedupe_solutions(q[valid])`` of :func:`ik_batch` (equal to round-off, ~1e-15 rad).
+    One compiled call (:func:`taccs.kinematics._compiled_ik.arm_pose`, ~1 us) once numba has it (see
+    :mod:`taccs._jit`), else the scalar Python reference :func:`ik_reference` (~20 us); both give the same
+    solutions in the same order as ``dedupe_solutions(q[valid])`` of :func:`ik_batch` (equal to round-off,
+    ~1e-15 rad).
 
     Args:
         geom: arm constants from :func:`arm_geometry`.
@@ -516,9 +590,47 @@ def ik(geom: ArmGeometry, T_ee_in_base: ArrayLike, lower: ArrayLike, upper: Arra
     Raises:
         InvalidTransformError: (a ValueError) the pose is not a rigid transform or not of shape (4, 4).
     """
+    kernel = _ik_kernels.ARM_POSE.get()
+    if kernel is not None:
+        return pose_solutions(kernel, T_ee_in_base, kernel_params(geom, lower, upper))
+    return ik_reference(geom, T_ee_in_base, lower, upper)
+
+
+def ik_reference(
+    geom: ArmGeometry, T_ee_in_base: ArrayLike, lower: ArrayLike, upper: ArrayLike
+) -> NDArray[np.float64]:
+    """:func:`ik` on Python floats (:mod:`taccs.kinematics._scalar_ik`): the reference of the compiled kernel
+    and its fallback; same arguments, result and errors."""
     m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
     bounds = _scalar_ik.limit_bounds(lower, upper, LIMIT_TOLERANCE)
     return solutions_array(_scalar_ik.solve(geom.scalar_constants, m, bounds), 6)
+
+
+def pose_array(T: ArrayLike, name: str) -> NDArray[np.float64]:
+    """One pose as a C-ordered float64 (4, 4) array for a compiled kernel (which checks it).
+
+    Anything other than such an array goes through :func:`taccs.kinematics._scalar_ik.pose_list` (the checks
+    and messages of ``check_transform``, and the shape (4, 4) of a single pose).
+    """
+    if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4) and T.flags.c_contiguous:
+        return T
+    return np.array(_scalar_ik.pose_list(T, name)).reshape(4, 4)
+
+
+def pose_solutions(kernel, T_ee_in_base: ArrayLike, params: NDArray[np.float64]) -> NDArray[np.float64]:  # noqa: ANN001
+    """:func:`ik` by the compiled ``kernel`` (``_compiled_ik.arm_pose``), for the arm numbers ``params``."""
+    status, sols = kernel(pose_array(T_ee_in_base, "T_ee_in_base"), params)
+    if status:
+        # The kernel's check failed: pose_list raises the usual error (or accepts, in the corner case of
+        # an overflowing sum, and the scalar code solves).
+        m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
+        return solutions_array(_scalar_ik.solve(tuple(params[:58].tolist()), m, _params_bounds(params)), 6)
+    return sols
+
+
+def _params_bounds(params: NDArray[np.float64]) -> tuple | None:
+    """The scalar code's limit bounds from :func:`kernel_params`."""
+    return (params[58:64].tolist(), params[64:70].tolist()) if params[70] else None
 
 
 def solutions_array(sols: list[list[float]], n_joints: int) -> NDArray[np.float64]:
@@ -537,6 +649,9 @@ __all__ = [
     "dedupe_solutions",
     "ik",
     "ik_batch",
+    "ik_batch_reference",
+    "ik_reference",
+    "kernel_params",
     "solutions_array",
     "wrap_angle",
 ]

@@ -19,14 +19,19 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from taccs.data import urdf_path
-from taccs.errors import RobotDescriptionError
-from taccs.kinematics import _scalar_ik
+from taccs.errors import InvalidTransformError, RobotDescriptionError
+from taccs.kinematics import _ik_kernels, _scalar_ik
 from taccs.kinematics.ik import (
     LIMIT_TOLERANCE,
     N_BRANCHES,
     ArmGeometry,
+    _batch_poses,
     arm_geometry,
     ik_batch,
+    ik_batch_reference,
+    kernel_params,
+    pose_array,
+    pose_solutions,
     solutions_array,
 )
 from taccs.kinematics.screws import check_transform, poe_fk, twist_from_pinocchio
@@ -118,8 +123,9 @@ class Arm:
     def ik(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
         """All distinct IK solutions within the limits, angles in (-pi, pi] (Section 2).
 
-        Scalar code (:mod:`taccs.kinematics._scalar_ik`, ~20 us per pose); the same solutions, in the same
-        order, as the de-duplicated valid slots of :meth:`ik_batch` (to the ulp).
+        One compiled call (~1 us, :func:`taccs.kinematics.ik.ik`), or the scalar reference (~20 us) while
+        numba compiles it; the same solutions, in the same order, as the de-duplicated valid slots of
+        :meth:`ik_batch` (to the ulp).
 
         Args:
             T_ee_in_base: pose of the end frame in the arm's base frame, shape (4, 4) [m].
@@ -130,6 +136,13 @@ class Arm:
         Raises:
             InvalidTransformError: (a ValueError) ``T_ee_in_base`` is not a rigid transform.
         """
+        kernel = _ik_kernels.ARM_POSE.get()
+        if kernel is not None:
+            return pose_solutions(kernel, T_ee_in_base, self._params)
+        return self._ik_reference(T_ee_in_base)
+
+    def _ik_reference(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`ik` by the scalar reference (:mod:`taccs.kinematics._scalar_ik`)."""
         m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
         return solutions_array(_scalar_ik.solve(self.geometry.scalar_constants, m, self._bounds), 6)
 
@@ -137,6 +150,11 @@ class Arm:
     def _bounds(self) -> tuple | None:
         """The joint limits of the scalar IK (read once: the limits of an arm do not change)."""
         return _scalar_ik.limit_bounds(self.lower, self.upper, LIMIT_TOLERANCE)
+
+    @cached_property
+    def _params(self) -> NDArray[np.float64]:
+        """The arm's numbers for the compiled IK (:func:`taccs.kinematics.ik.kernel_params`), read once."""
+        return kernel_params(self.geometry, self.lower, self.upper)
 
     def ik_batch(self, T_ee_in_base: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Batched IK in 8 fixed branch slots (see :func:`taccs.kinematics.ik.ik_batch`).
@@ -293,6 +311,23 @@ class Robot:
         Raises:
             InvalidTransformError: (a ValueError) either pose is not a rigid transform of shape (4, 4).
         """
+        kernel = _ik_kernels.ROBOT_POSE.get()
+        if kernel is not None:
+            T2 = pose_array(T_2_in_1, "T_2_in_1")
+            try:
+                T3 = pose_array(T_3_in_1, "T_3_in_1")
+            except InvalidTransformError:
+                _scalar_ik.pose_list(T_2_in_1, "T_2_in_1")  # a bad T_2_in_1 is reported first
+                raise
+            status, sols = kernel(T2, T3, self.arm1._params, self.arm2._params)
+            if status == 0:
+                return sols
+            # A pose failed the kernel's check: the reference raises the usual error (or, in the corner case
+            # of an overflowing sum, accepts the pose and solves it).
+        return self._ik_reference(T_2_in_1, T_3_in_1)
+
+    def _ik_reference(self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`ik` by the scalar reference (:mod:`taccs.kinematics._scalar_ik`)."""
         m2 = _scalar_ik.pose_list(T_2_in_1, "T_2_in_1")
         m3 = _scalar_ik.pose_list(T_3_in_1, "T_3_in_1")
         q_arm1 = _scalar_ik.solve(self.arm1.geometry.scalar_constants, m2, self.arm1._bounds)
@@ -318,15 +353,45 @@ class Robot:
 
         Returns:
             ``q`` shape (N, 64, 12) [rad] (NaN in invalid slots) and ``valid`` shape (N, 64).
+
+        Raises:
+            InvalidTransformError: (a ValueError) a pose is not a rigid transform.
+
+        One compiled call (:func:`taccs.kinematics._compiled_ik.robot_batch`) once numba has it, else numpy.
         """
+        kernel = _ik_kernels.ROBOT_BATCH.get()
+        if kernel is not None:
+            T2, check2 = _batch_poses(T_2_in_1, "T_2_in_1", True)
+            try:
+                T3, check3 = _batch_poses(T_3_in_1, "T_3_in_1", True)
+            except InvalidTransformError:
+                check_transform(T_2_in_1, "T_2_in_1")  # a bad T_2_in_1 is reported first
+                raise
+            n = T2.shape[0]
+            if T2.ndim == T3.ndim == 3 and T3.shape[0] in (1, n):
+                q = np.empty((n, N_BRANCHES * N_BRANCHES, 12))
+                valid = np.empty((n, N_BRANCHES * N_BRANCHES), dtype=bool)
+                args = (T2, T3, self.arm1._params, self.arm2._params, q, valid)
+                if kernel(*args, check2 or check3) >= 0:
+                    # check_transform raises its usual error (or accepts, see ik._ik_batch_compiled)
+                    check_transform(T_2_in_1, "T_2_in_1")
+                    check_transform(T_3_in_1, "T_3_in_1")
+                    kernel(*args, False)
+                return q, valid
+        return self._ik_batch_reference(T_2_in_1, T_3_in_1)
+
+    def _ik_batch_reference(
+        self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """:meth:`ik_batch` in numpy (the reference of the compiled kernel)."""
         T_2_in_1 = check_transform(T_2_in_1, "T_2_in_1")
         T_3_in_1 = check_transform(T_3_in_1, "T_3_in_1")
         if T_2_in_1.ndim == 2:
             T_2_in_1 = T_2_in_1[None]
         n = T_2_in_1.shape[0]
         T_3_in_2 = _relative_poses(T_2_in_1, T_3_in_1)
-        q1, v1 = ik_batch(self.arm1.geometry, T_2_in_1, self.arm1.lower, self.arm1.upper, check=False)
-        q2, v2 = ik_batch(self.arm2.geometry, T_3_in_2, self.arm2.lower, self.arm2.upper, check=False)
+        q1, v1 = ik_batch_reference(self.arm1.geometry, T_2_in_1, self.arm1.lower, self.arm1.upper, False)
+        q2, v2 = ik_batch_reference(self.arm2.geometry, T_3_in_2, self.arm2.lower, self.arm2.upper, False)
         q = np.empty((n, N_BRANCHES, N_BRANCHES, 12))
         q[..., :6] = q1[:, :, None, :]
         q[..., 6:] = q2[:, None, :, :]

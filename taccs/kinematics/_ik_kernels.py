@@ -1,0 +1,50 @@
+"""Private: the compiled IK entry points (:mod:`taccs.kinematics._compiled_ik`), each compiled lazily.
+
+Each is a :class:`taccs._jit.LazyKernel` with an explicit signature: ``.get()`` is the compiled function or
+``None`` while numba compiles it in the background (cold cache) or when it is unavailable; the callers then
+use the reference (the scalar code of :mod:`taccs.kinematics._scalar_ik` for one pose, the numpy code of
+:func:`taccs.kinematics.ik.ik_batch` for a batch). Importing this module does not import numba.
+"""
+
+from __future__ import annotations
+
+from taccs._jit import LazyKernel
+
+_MODULE = "taccs.kinematics._compiled_ik"
+
+#: One arm, one pose: (T (4, 4), P) -> (status, solutions (k, 6)).
+ARM_POSE = LazyKernel(
+    _MODULE, "arm_pose", "arm IK", "Tuple((int64, float64[:, ::1]))(float64[:, ::1], float64[::1])"
+)
+
+#: One arm, N poses: (T (N, 4, 4), P, q (N, 8, 6), valid (N, 8), check) -> first bad pose or -1.
+ARM_BATCH = LazyKernel(
+    _MODULE,
+    "arm_batch",
+    "batched arm IK",
+    "int64(float64[:, :, ::1], float64[::1], float64[:, :, ::1], boolean[:, ::1], boolean)",
+)
+
+#: Both arms, one pose pair: (T2 (4, 4), T3 (4, 4), P1, P2) -> (status, solutions (k, 12)).
+ROBOT_POSE = LazyKernel(
+    _MODULE,
+    "robot_pose",
+    "TACCS IK",
+    "Tuple((int64, float64[:, ::1]))(float64[:, ::1], float64[:, ::1], float64[::1], float64[::1])",
+)
+
+#: Both arms, N poses: (T2 (N, 4, 4), T3 (1 or N, 4, 4), P1, P2, q (N, 64, 12), valid (N, 64), check).
+ROBOT_BATCH = LazyKernel(
+    _MODULE,
+    "robot_batch",
+    "batched TACCS IK",
+    "int64(float64[:, :, ::1], float64[:, :, ::1], float64[::1], float64[::1], "
+    "float64[:, :, ::1], boolean[:, ::1], boolean)",
+)
+
+ALL = (ARM_POSE, ARM_BATCH, ROBOT_POSE, ROBOT_BATCH)
+
+
+def wait_all() -> bool:
+    """Compile (or load) every IK kernel now; whether all are available (tests and benchmarks)."""
+    return all(k.wait() is not None for k in ALL)
