@@ -97,15 +97,30 @@ def _within(P, j, x):
 
 
 @njit(**_JIT)
-def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid, work):
+def _shoulder(P, i_s, degenerate, g, u2, v2, vn, aw2, awn, ae2, aen):
+    """Shoulder branch ``i_s`` (sub-problem 2 about J1, J2): ``(ok, q1, g, R_1^T R_g w6, R_1^T R_g e6)``."""
+    if degenerate:
+        gg, ys, xs = g, 0.0, 1.0
+    elif i_s == 0:
+        gg, ys, xs = g, u2 * vn - g * v2, u2 * v2 + g * vn
+    else:
+        gg, ys, xs = -g, u2 * vn + g * v2, u2 * v2 - g * vn
+    q1 = _fold(math.atan2(ys, xs))
+    if not _within(P, 0, q1):
+        return False, q1, gg, 0.0, 0.0, 0.0, 0.0
+    c1, s1 = _unit(ys, xs)
+    return True, q1, gg, aw2 * c1 + awn * s1, awn * c1 - aw2 * s1, ae2 * c1 + aen * s1, aen * c1 - ae2 * s1
+
+
+@njit(**_JIT)
+def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q):
     """The 8 branch slots of one validated pose (top 12 entries, row-major), as ``ik._ik_chunk`` fills them.
 
-    Writes ``q`` (8, 6) [rad] (NaN in invalid slots) and ``valid`` (8,): a solution exists in the slot, lies
-    within the limits and does not coincide with the other sign of its sub-problem. ``work`` (2, 8) scratch.
-    Returns the number of valid slots. Statements in the order of ``_scalar_ik.solve``.
+    Writes ``q`` (8, 6) [rad], NaN in invalid slots, and returns the valid slots as a bit mask (bit ``s``: a
+    solution exists in slot ``s``, lies within the limits and does not coincide with the other sign of its
+    sub-problem). Statements in the order of ``_scalar_ik.solve``.
     """
     for s in range(8):
-        valid[s] = False
         for j in range(6):
             q[s, j] = _NAN
     hw0, hw1, hw2, h60, h61, h62, he0, he1, he2 = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8]
@@ -141,7 +156,7 @@ def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid,
     n_elbow = 1 if 2.0 * min(phi, _PI - phi) < elbow_tol else 2
     sp = j3s * sp
 
-    # 2. Shoulder, sub-problem 2 about J1, J2: q1 does not depend on the elbow branch (work rows), q2 does.
+    # 2. Shoulder, sub-problem 2 about J1, J2: q1 does not depend on the elbow branch, q2 does.
     vp2 = v2 * v2 + vn * vn
     scale = v1 * v1 + vp2
     g2 = vp2 - u2sq
@@ -149,7 +164,8 @@ def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid,
         return 0
     tiny = _DEG2 * scale
     g = math.sqrt(g2) if g2 > 0.0 else 0.0
-    if vp2 <= tiny:  # wrist centre on the J1 axis: q1 = 0 (atan2(0, 1)), one branch
+    degenerate = vp2 <= tiny
+    if degenerate:  # wrist centre on the J1 axis: q1 = 0 (atan2(0, 1)), one branch
         n_shoulder = 1
         g = vn
     elif g2 > tiny:
@@ -170,27 +186,10 @@ def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid,
     ae1 = A00 * y0 + A01 * y1 + A02 * y2
     ae2 = A10 * y0 + A11 * y1 + A12 * y2
     aen = A20 * y0 + A21 * y1 + A22 * y2
-    for i_s in range(n_shoulder):
-        if vp2 <= tiny:
-            gg, ys, xs = g, 0.0, 1.0
-        elif i_s == 0:
-            gg, ys, xs = g, u2 * vn - g * v2, u2 * v2 + g * vn
-        else:
-            gg, ys, xs = -g, u2 * vn + g * v2, u2 * v2 - g * vn
-        q1 = _fold(math.atan2(ys, xs))
-        work[i_s, 0] = 0.0
-        if not _within(P, 0, q1):
-            continue
-        c1, s1 = _unit(ys, xs)
-        work[i_s, 0] = 1.0
-        work[i_s, 1] = q1
-        work[i_s, 2] = gg
-        work[i_s, 3] = aw2 * c1 + awn * s1
-        work[i_s, 4] = awn * c1 - aw2 * s1
-        work[i_s, 5] = ae2 * c1 + aen * s1
-        work[i_s, 6] = aen * c1 - ae2 * s1
+    sh0 = _shoulder(P, 0, degenerate, g, u2, v2, vn, aw2, awn, ae2, aen)
+    sh1 = _shoulder(P, 1, degenerate, g, u2, v2, vn, aw2, awn, ae2, aen) if n_shoulder == 2 else sh0
 
-    n_valid = 0
+    mask = 0
     for i_e in range(n_elbow):
         if i_e == 0:
             t = theta0 + phi
@@ -206,11 +205,9 @@ def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid,
         u1 = d1 * c3 + dn * s3 + k1
         un = dn * c3 - d1 * s3 + kn
         for i_s in range(n_shoulder):
-            if work[i_s, 0] == 0.0:
+            ok, q1, gg, bw2, bwn, be2, ben = sh0 if i_s == 0 else sh1
+            if not ok:
                 continue
-            q1 = work[i_s, 1]
-            gg = work[i_s, 2]
-            bw2, bwn, be2, ben = work[i_s, 3], work[i_s, 4], work[i_s, 5], work[i_s, 6]
             ys = un * v1 - u1 * gg
             xs = u1 * v1 + un * gg
             q2 = _fold(math.atan2(ys, xs))
@@ -275,9 +272,8 @@ def _slots(r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz, P, q, valid,
                 q[slot, 3] = q4
                 q[slot, 4] = q5
                 q[slot, 5] = q6
-                valid[slot] = True
-                n_valid += 1
-    return n_valid
+                mask |= 1 << slot
+    return mask
 
 
 @njit(**_JIT)
@@ -294,47 +290,52 @@ def _same(a, b, tol):
 
 
 @njit(**_JIT)
-def _distinct(q, valid, tol, out):
-    """Copy the valid slots of ``q`` (8, 6) into ``out`` in slot order, dropping any equal to an earlier valid
-    one (dropped or not), as ``ik.dedupe_solutions(q[valid])``; returns how many were kept."""
+def _distinct(q, mask, tol):
+    """Compact the valid slots (bit ``mask``) of ``q`` (8, 6) to its first rows, in slot order, dropping any
+    equal to an earlier valid one (dropped or not), as ``ik.dedupe_solutions(q[valid])``; returns how many
+    were kept. The decisions read the slots before any row moves."""
+    keep = 0
+    for s in range(8):
+        if not (mask >> s) & 1:
+            continue
+        dup = False
+        for r in range(s):
+            if (mask >> r) & 1 and _same(q[s], q[r], tol):
+                dup = True
+                break
+        if not dup:
+            keep |= 1 << s
     k = 0
     for s in range(8):
-        if not valid[s]:
-            continue
-        keep = True
-        for r in range(s):
-            if valid[r] and _same(q[s], q[r], tol):
-                keep = False
-                break
-        if keep:
-            for j in range(6):
-                out[k, j] = q[s, j]
+        if (keep >> s) & 1:
+            if k != s:  # k < s: row k was already read
+                for j in range(6):
+                    q[k, j] = q[s, j]
             k += 1
     return k
 
 
 @njit(**_JIT)
 def _solve_distinct(m, P, out):
-    """The distinct solutions of one validated pose (16 row-major entries ``m``) into ``out`` (8, 6)."""
-    q = np.empty((8, 6))
-    valid = np.empty(8, np.bool_)
-    work = np.empty((2, 8))
-    n = _slots(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], P, q, valid, work)
-    if n == 0:
+    """The distinct solutions of one validated pose (16 row-major entries ``m``) in the first rows of
+    ``out`` (8, 6); returns their number."""
+    mask = _slots(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], P, out)
+    if mask == 0:
         return 0
-    return _distinct(q, valid, P[56], out)
+    return _distinct(out, mask, P[56])
 
 
 @njit(**_JIT)
-def arm_pose(T, P):
-    """One arm, one pose ``T`` (4, 4): ``(0, solutions (k, 6) [rad])``, or ``(1, empty)`` if ``T`` fails
-    the rigid-transform check. The solutions of ``_scalar_ik.solve``, in its order."""
+def arm_pose(T, P, out):
+    """One arm, one pose ``T`` (4, 4): its distinct solutions in the first rows of ``out`` (8, 6) [rad] and
+    their number (those of ``_scalar_ik.solve``, in its order), or -1 if ``T`` is not (4, 4) or fails the
+    rigid-transform check."""
+    if T.shape[0] != 4 or T.shape[1] != 4:
+        return -1
     m = T.reshape(16)
     if not _is_rigid(m):
-        return 1, np.empty((0, 6))
-    buf = np.empty((8, 6))
-    k = _solve_distinct(m, P, buf)
-    return 0, buf[:k].copy()
+        return -1
+    return _solve_distinct(m, P, out)
 
 
 @njit(**_JIT)
@@ -344,14 +345,13 @@ def arm_batch(T, P, q, valid, check):
     Returns -1, or the index of the first pose that fails the rigid-transform check (when ``check``; the
     outputs are then incomplete).
     """
-    work = np.empty((2, 8))
     for i in range(T.shape[0]):
         m = T[i].reshape(16)
         if check and not _is_rigid(m):
             return i
-        _slots(
-            m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], P, q[i], valid[i], work
-        )  # fmt: skip
+        mask = _slots(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], P, q[i])
+        for s in range(8):
+            valid[i, s] = (mask >> s) & 1 == 1
     return -1
 
 
@@ -380,30 +380,35 @@ def _relative(a, b, out):
 
 
 @njit(**_JIT)
-def robot_pose(T2, T3, P1, P2):
-    """Both arms: ``T_2_in_1`` and ``T_3_in_1`` (4, 4) -> ``(0, solutions (k1 k2, 12) [rad])``, arm-1 major,
-    as ``Robot.ik``; ``(1, empty)`` or ``(2, empty)`` if ``T2`` or ``T3`` fails the rigid-transform check."""
+def robot_pose(T2, T3, P1, P2, out):
+    """Both arms: ``T_2_in_1`` and ``T_3_in_1`` (4, 4) -> the solutions in the first rows of ``out``
+    (64, 12) [rad], arm-1 major, as ``Robot.ik``, and their number; -1 or -2 if ``T2`` or ``T3`` is not
+    (4, 4) or fails the rigid-transform check."""
+    if T2.shape[0] != 4 or T2.shape[1] != 4:
+        return -1
+    if T3.shape[0] != 4 or T3.shape[1] != 4:
+        return -2
     m2 = T2.reshape(16)
     m3 = T3.reshape(16)
     if not _is_rigid(m2):
-        return 1, np.empty((0, 12))
+        return -1
     if not _is_rigid(m3):
-        return 2, np.empty((0, 12))
-    s1 = np.empty((8, 6))
+        return -2
+    s = np.empty((16, 6))
+    s1 = s[:8]
+    s2 = s[8:]
     k1 = _solve_distinct(m2, P1, s1)
     if k1 == 0:
-        return 0, np.empty((0, 12))
+        return 0
     m32 = np.empty(12)
     _relative(m2, m3, m32)
-    s2 = np.empty((8, 6))
     k2 = _solve_distinct(m32, P2, s2)
-    out = np.empty((k1 * k2, 12))
     for a in range(k1):
         for b in range(k2):
             for j in range(6):
                 out[a * k2 + b, j] = s1[a, j]
                 out[a * k2 + b, 6 + j] = s2[b, j]
-    return 0, out
+    return k1 * k2
 
 
 @njit(**_JIT)
@@ -423,35 +428,32 @@ def robot_batch(T2, T3, P1, P2, q, valid, check):
         for i in range(T3.shape[0]):
             if not _is_rigid(T3[i].reshape(16)):
                 return i
-    q1 = np.empty((8, 6))
-    q2 = np.empty((8, 6))
-    v1 = np.empty(8, np.bool_)
-    v2 = np.empty(8, np.bool_)
-    work = np.empty((2, 8))
+    s = np.empty((16, 6))
+    q1 = s[:8]
+    q2 = s[8:]
     m32 = np.empty(12)
     for i in range(n):
         m2 = T2[i].reshape(16)
         m3 = T3[0].reshape(16) if shared else T3[i].reshape(16)
-        _slots(
-            m2[0], m2[1], m2[2], m2[3], m2[4], m2[5], m2[6], m2[7], m2[8], m2[9], m2[10], m2[11],
-            P1, q1, v1, work,
+        v1 = _slots(
+            m2[0], m2[1], m2[2], m2[3], m2[4], m2[5], m2[6], m2[7], m2[8], m2[9], m2[10], m2[11], P1, q1
         )  # fmt: skip
         _relative(m2, m3, m32)
-        _slots(
+        v2 = _slots(
             m32[0], m32[1], m32[2], m32[3], m32[4], m32[5], m32[6], m32[7], m32[8], m32[9], m32[10], m32[11],
-            P2, q2, v2, work,
+            P2, q2,
         )  # fmt: skip
         qi = q[i]
         for a in range(8):
             for b in range(8):
-                s = 8 * a + b
-                ok = v1[a] and v2[b]
-                valid[i, s] = ok
+                slot = 8 * a + b
+                ok = (v1 >> a) & 1 == 1 and (v2 >> b) & 1 == 1
+                valid[i, slot] = ok
                 if ok:
                     for j in range(6):
-                        qi[s, j] = q1[a, j]
-                        qi[s, 6 + j] = q2[b, j]
+                        qi[slot, j] = q1[a, j]
+                        qi[slot, 6 + j] = q2[b, j]
                 else:
                     for j in range(12):
-                        qi[s, j] = _NAN
+                        qi[slot, j] = _NAN
     return -1

@@ -12,10 +12,10 @@ from taccs._jit import LazyKernel
 
 _MODULE = "taccs.kinematics._compiled_ik"
 
-#: One arm, one pose: (T (4, 4), P) -> (status, solutions (k, 6)).
-ARM_POSE = LazyKernel(
-    _MODULE, "arm_pose", "arm IK", "Tuple((int64, float64[:, ::1]))(float64[:, ::1], float64[::1])"
-)
+#: One arm, one pose: (T (4, 4), P, out (8, 6)) -> k solutions in out[:k], or -1 for a bad pose. The
+#: results are written into an array the caller made, because numba's boxing of a returned array costs more
+#: than the rest of the call.
+ARM_POSE = LazyKernel(_MODULE, "arm_pose", "arm IK", "int64(float64[:, ::1], float64[::1], float64[:, ::1])")
 
 #: One arm, N poses: (T (N, 4, 4), P, q (N, 8, 6), valid (N, 8), check) -> first bad pose or -1.
 ARM_BATCH = LazyKernel(
@@ -25,12 +25,12 @@ ARM_BATCH = LazyKernel(
     "int64(float64[:, :, ::1], float64[::1], float64[:, :, ::1], boolean[:, ::1], boolean)",
 )
 
-#: Both arms, one pose pair: (T2 (4, 4), T3 (4, 4), P1, P2) -> (status, solutions (k, 12)).
+#: Both arms, one pose pair: (T2 (4, 4), T3 (4, 4), P1, P2, out (64, 12)) -> k in out[:k], or -1 / -2.
 ROBOT_POSE = LazyKernel(
     _MODULE,
     "robot_pose",
     "TACCS IK",
-    "Tuple((int64, float64[:, ::1]))(float64[:, ::1], float64[:, ::1], float64[::1], float64[::1])",
+    "int64(float64[:, ::1], float64[:, ::1], float64[::1], float64[::1], float64[:, ::1])",
 )
 
 #: Both arms, N poses: (T2 (N, 4, 4), T3 (1 or N, 4, 4), P1, P2, q (N, 64, 12), valid (N, 64), check).

@@ -609,23 +609,29 @@ def ik_reference(
 def pose_array(T: ArrayLike, name: str) -> NDArray[np.float64]:
     """One pose as a C-ordered float64 (4, 4) array for a compiled kernel (which checks it).
 
-    Anything other than such an array goes through :func:`taccs.kinematics._scalar_ik.pose_list` (the checks
-    and messages of ``check_transform``, and the shape (4, 4) of a single pose).
+    Goes through :func:`taccs.kinematics._scalar_ik.pose_list`: the checks and messages of
+    ``check_transform``, and the shape (4, 4) of a single pose.
     """
-    if type(T) is np.ndarray and T.dtype == np.float64 and T.shape == (4, 4) and T.flags.c_contiguous:
-        return T
     return np.array(_scalar_ik.pose_list(T, name)).reshape(4, 4)
 
 
 def pose_solutions(kernel, T_ee_in_base: ArrayLike, params: NDArray[np.float64]) -> NDArray[np.float64]:  # noqa: ANN001
-    """:func:`ik` by the compiled ``kernel`` (``_compiled_ik.arm_pose``), for the arm numbers ``params``."""
-    status, sols = kernel(pose_array(T_ee_in_base, "T_ee_in_base"), params)
-    if status:
+    """:func:`ik` by the compiled ``kernel`` (``_compiled_ik.arm_pose``), for the arm numbers ``params``.
+
+    A C-ordered float64 2-d array goes straight to the kernel, which checks its shape and that it is a rigid
+    transform; anything else (numba's dispatch refuses it with a ``TypeError``) is converted first.
+    """
+    out = np.empty((N_BRANCHES, 6))
+    try:
+        k = kernel(T_ee_in_base, params, out)
+    except TypeError:
+        k = kernel(pose_array(T_ee_in_base, "T_ee_in_base"), params, out)
+    if k < 0:
         # The kernel's check failed: pose_list raises the usual error (or accepts, in the corner case of
         # an overflowing sum, and the scalar code solves).
         m = _scalar_ik.pose_list(T_ee_in_base, "T_ee_in_base")
         return solutions_array(_scalar_ik.solve(tuple(params[:58].tolist()), m, _params_bounds(params)), 6)
-    return sols
+    return out if k == N_BRANCHES else out[:k]
 
 
 def _params_bounds(params: NDArray[np.float64]) -> tuple | None:

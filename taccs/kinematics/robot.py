@@ -26,8 +26,8 @@ from taccs.kinematics.ik import (
     N_BRANCHES,
     ArmGeometry,
     _batch_poses,
+    _ik_batch_compiled,
     arm_geometry,
-    ik_batch,
     ik_batch_reference,
     kernel_params,
     pose_array,
@@ -165,7 +165,10 @@ class Arm:
         Returns:
             ``q`` shape (N, 8, 6) [rad] (NaN in invalid slots) and ``valid`` shape (N, 8).
         """
-        return ik_batch(self.geometry, T_ee_in_base, self.lower, self.upper)
+        kernel = _ik_kernels.ARM_BATCH.get()
+        if kernel is not None:
+            return _ik_batch_compiled(kernel, T_ee_in_base, self._params, True)
+        return ik_batch_reference(self.geometry, T_ee_in_base, self.lower, self.upper)
 
 
 def _relative_poses(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -313,15 +316,14 @@ class Robot:
         """
         kernel = _ik_kernels.ROBOT_POSE.get()
         if kernel is not None:
-            T2 = pose_array(T_2_in_1, "T_2_in_1")
-            try:
-                T3 = pose_array(T_3_in_1, "T_3_in_1")
-            except InvalidTransformError:
-                _scalar_ik.pose_list(T_2_in_1, "T_2_in_1")  # a bad T_2_in_1 is reported first
-                raise
-            status, sols = kernel(T2, T3, self.arm1._params, self.arm2._params)
-            if status == 0:
-                return sols
+            out = np.empty((N_BRANCHES * N_BRANCHES, 12))
+            P1, P2 = self.arm1._params, self.arm2._params
+            try:  # numba's dispatch takes C-ordered float64 2-d arrays, and the kernel checks them
+                k = kernel(T_2_in_1, T_3_in_1, P1, P2, out)
+            except TypeError:  # anything else is validated and converted (T_2_in_1 first), then solved
+                k = kernel(pose_array(T_2_in_1, "T_2_in_1"), pose_array(T_3_in_1, "T_3_in_1"), P1, P2, out)
+            if k >= 0:
+                return out if k == len(out) else out[:k]
             # A pose failed the kernel's check: the reference raises the usual error (or, in the corner case
             # of an overflowing sum, accepts the pose and solves it).
         return self._ik_reference(T_2_in_1, T_3_in_1)
