@@ -9,6 +9,11 @@ with a cold cache starts it in a background thread and the reference serves the 
 exit the process waits for it, so that the cache is written once. With a warm cache the kernel loads at once
 (a few ms). ``TACCS_KERNELS=sync`` compiles synchronously (tests use :meth:`LazyKernel.wait`).
 
+Where the compile runs: in a thread of this process (the clearance kernel), or, for kernels given a
+:class:`CompileProcess`, in one child process that compiles a group of kernels into numba's cache, which this
+process then loads (milliseconds). numba's compiler is mostly Python and holds the GIL, so a compile thread
+slows the planning beside it by about the compile's length; a child process runs on another core.
+
 A kernel is compiled for one signature: an explicit one given at construction (then further compiles are
 disabled, so a call with other argument types raises ``TypeError`` instead of stalling for the compiler),
 or that of the first call's arguments (``numba.typeof``).
@@ -22,14 +27,111 @@ from __future__ import annotations
 import atexit
 import importlib
 import os
+import subprocess
+import sys
 import threading
+import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+
+#: Seconds between two looks at whether a compiling child process has finished.
+_POLL_INTERVAL = 0.05
 
 
 def mode() -> str:
     """``TACCS_KERNELS``: ``auto`` (default), ``numpy`` (never the compiled kernels) or ``sync``."""
     return os.environ.get("TACCS_KERNELS", "auto").lower()
+
+
+class _CompilerLockTry:
+    """Take numba's compiler lock if it is free (``with ... as got``): held by a compile thread (the clearance
+    kernel's), even a cache lookup would wait for that whole compile, so the caller does something else."""
+
+    def __enter__(self) -> bool:
+        try:
+            from numba.core.compiler_lock import global_compiler_lock
+
+            self._lock = global_compiler_lock._lock  # an RLock: numba's own acquires inside still succeed
+        except Exception:  # an internal of numba changed: go ahead, as before
+            self._lock = None
+            return True
+        return self._lock.acquire(blocking=False)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._lock is not None and self._lock._is_owned():
+            self._lock.release()
+
+
+def _signature_of(spec: str):  # noqa: ANN202 - a numba signature
+    """The numba signature of an explicit signature string, the same object in parent and child."""
+    from numba.core import sigutils
+
+    arg_types, return_type = sigutils.normalize_signature(spec)
+    # numba keys its disk cache on this object: built the same way for the lookup and the compile.
+    return arg_types if return_type is None else return_type(*arg_types)
+
+
+class CompileProcess:
+    """One child process compiling a group of kernels of one module into numba's disk cache.
+
+    Args:
+        module: dotted name of the module defining the kernels.
+        kernels: ``(function, signature)`` pairs, explicit signatures.
+    """
+
+    def __init__(self, module: str, kernels: Sequence[tuple[str, str]]) -> None:
+        self.module = module
+        self.kernels = tuple(kernels)
+        self._proc: subprocess.Popen | None = None
+        self._next_poll = 0.0
+        self._lock = threading.Lock()
+
+    def start(self) -> bool:
+        """Start the child (once); whether one is or was running."""
+        with self._lock:
+            if self._proc is None:
+                env = dict(os.environ)
+                # the child must import the same source files (numba's cache is keyed on their paths)
+                env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+                argv = [sys.executable, "-m", "taccs._jit", self.module]
+                for name, sig in self.kernels:
+                    argv += [name, sig]
+                try:
+                    self._proc = subprocess.Popen(
+                        argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                        stderr=subprocess.DEVNULL,
+                    )  # fmt: skip
+                except OSError:
+                    return False
+                atexit.register(self._proc.wait)
+            return True
+
+    def finished(self) -> bool:
+        """Whether the child has exited (looked at no more often than every 50 ms)."""
+        proc = self._proc
+        if proc is None:
+            return False
+        if proc.returncode is not None:
+            return True
+        now = time.monotonic()
+        if now < self._next_poll:
+            return False
+        self._next_poll = now + _POLL_INTERVAL
+        return proc.poll() is not None
+
+    def wait(self) -> None:
+        """Wait for the child, if one was started."""
+        if self._proc is not None:
+            self._proc.wait()
+
+
+def _compile_child(module: str, pairs: Sequence[str]) -> None:
+    """The child's work: compile ``(function, signature)`` pairs of ``module`` (numba writes its cache)."""
+    if hasattr(os, "nice"):
+        os.nice(10)  # background work: the parent's planning (and its own compile thread) come first
+    mod = importlib.import_module(module)
+    for name, spec in zip(pairs[::2], pairs[1::2], strict=True):
+        getattr(mod, name).compile(_signature_of(spec))
 
 
 class LazyKernel:
@@ -42,13 +144,24 @@ class LazyKernel:
         label: what warnings call it (``"clearance"`` -> "compiled clearance kernel unavailable ...").
         signature: an explicit numba signature (a string such as ``"int64(float64[::1])"``), or ``None`` for
             that of the first call's arguments.
+        process: compile a cold kernel in this child process (with an explicit signature only), not in a
+            thread; if the child fails, or leaves nothing loadable in the cache, a thread compiles it.
     """
 
-    def __init__(self, module: str, function: str, label: str, signature: str | None = None) -> None:
+    def __init__(
+        self,
+        module: str,
+        function: str,
+        label: str,
+        signature: str | None = None,
+        process: CompileProcess | None = None,
+    ) -> None:
         self.module = module
         self.function = function
         self.label = label
         self.signature = signature
+        self.process = process if signature is not None else None
+        self._waiting_for_process = False
         self._lock = threading.Lock()
         self._kernel: Callable | None = None
         self._thread: threading.Thread | None = None
@@ -67,13 +180,35 @@ class LazyKernel:
 
     def _signature(self, args: tuple):  # noqa: ANN202 - a numba signature
         import numba
-        from numba.core import sigutils
 
         if self.signature is None:
             return tuple(numba.typeof(a) for a in args)
-        arg_types, return_type = sigutils.normalize_signature(self.signature)
-        # The same object for the cache lookup and the compile: numba keys its disk cache on it.
-        return arg_types if return_type is None else return_type(*arg_types)
+        return _signature_of(self.signature)
+
+    def _from_process(self, block: bool = False) -> Callable | None:
+        """After the child process: load the kernel from the cache it wrote (or, if it left none, compile it),
+        in a thread unless ``block``: numba's compiler lock may be held by another compile thread (the
+        clearance kernel's), and the caller must not wait for that."""
+        with self._lock:
+            if not self._waiting_for_process:
+                return self._kernel
+            self._waiting_for_process = False
+            disp = self._dispatcher()
+            if disp is None:
+                return None
+            if block:
+                self._compile(disp, self._signature(()))
+                return self._kernel
+            self._start_thread(disp, self._signature(()))
+            return None
+
+    def _start_thread(self, disp, sig) -> None:  # noqa: ANN001
+        thread = threading.Thread(
+            target=self._compile, args=(disp, sig), name=f"taccs-jit-{self.label}", daemon=True
+        )
+        self._thread = thread
+        thread.start()
+        atexit.register(thread.join)
 
     def get(self, args: tuple = ()) -> Callable | None:
         """The compiled kernel, or ``None`` while it is not ready (or unavailable); never blocks on a compile.
@@ -82,6 +217,8 @@ class LazyKernel:
             args: arguments like those of the calls (only read when no explicit signature was given).
         """
         ready = self._kernel
+        if self._waiting_for_process:
+            return self._from_process() if self.process.finished() else None
         if ready is not None or self._failed or self._thread is not None or mode() == "numpy":
             return ready
         with self._lock:
@@ -91,19 +228,23 @@ class LazyKernel:
             if disp is None:
                 return None
             sig = self._signature(args)
-            try:
-                cached = disp._cache.load_overload(sig, disp.targetctx) is not None
-            except Exception:  # an internal of numba changed: decide by compiling
-                cached = False
-            if cached or mode() == "sync":
+            if mode() == "sync":
                 self._compile(disp, sig)
                 return self._kernel
-            thread = threading.Thread(
-                target=self._compile, args=(disp, sig), name=f"taccs-jit-{self.label}", daemon=True
-            )
-            self._thread = thread
-            thread.start()
-            atexit.register(thread.join)
+            with _CompilerLockTry() as free:
+                if free:
+                    try:
+                        cached = disp._cache.load_overload(sig, disp.targetctx) is not None
+                    except Exception:  # an internal of numba changed: decide by compiling
+                        cached = False
+                    if cached:
+                        self._compile(disp, sig)
+                        return self._kernel
+            # cold (or unknown, while another compile holds numba's lock): compile in the background
+            if self.process is not None and self.process.start():
+                self._waiting_for_process = True
+                return None
+            self._start_thread(disp, sig)
             return None
 
     def _compile(self, disp, sig) -> None:  # noqa: ANN001
@@ -125,6 +266,9 @@ class LazyKernel:
         ``None`` only if numba is unavailable, the compile failed, or ``TACCS_KERNELS=numpy``.
         """
         k = self.get(args)
+        if k is None and self._waiting_for_process:
+            self.process.wait()
+            k = self._from_process(block=True)
         thread = self._thread
         if k is None and thread is not None:
             thread.join()
@@ -133,3 +277,7 @@ class LazyKernel:
             if disp is not None:
                 self._compile(disp, self._signature(args))
         return self._kernel
+
+
+if __name__ == "__main__":  # the child of CompileProcess: python -m taccs._jit MODULE NAME SIG [NAME SIG ...]
+    _compile_child(sys.argv[1], sys.argv[2:])

@@ -539,7 +539,9 @@ def _batch_poses(T: ArrayLike, name: str, check: bool) -> tuple[NDArray[np.float
         arr, to_check = np.asarray(T, dtype=float), False
     if arr.ndim == 2:
         arr = arr[None]
-    return np.ascontiguousarray(arr), to_check
+    arr = np.ascontiguousarray(arr)
+    # numba types a read-only array apart from a writeable one: the kernels are compiled for the latter
+    return (arr if arr.flags.writeable else arr.copy()), to_check
 
 
 def _ik_batch_compiled(
