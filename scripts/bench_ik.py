@@ -1,16 +1,21 @@
 """Benchmark the analytic screw IK (Section 2) against EAIK and Pinocchio's numerical CLIK, side by side.
 
 On the same seeded poses (FK of uniform random configurations of one arm), in one run:
-  * the batched analytic IK (``Arm.ik_batch``, numpy over the batch, 8 branch slots),
-  * the single-pose analytic IK (``Arm.ik``, scalar Python code, one call per pose) next to EAIK's
-    single-pose call (``IK``, one call per pose) on the same ``--single-samples`` poses,
+  * the batched analytic IK (``Arm.ik_batch``, the compiled numba kernel, 8 branch slots) and its numpy
+    reference (``ik_batch_reference``),
+  * the single-pose analytic IK (``Arm.ik``, one compiled call per pose) and its scalar Python reference,
+    next to EAIK's single-pose call (``IK``, one call per pose) on the same ``--single-samples`` poses,
+  * the 64-branch TACCS IK (``Robot.ik_batch`` over frame-2 poses, ``Robot.ik`` per pose) and their
+    references, on FK of random 12-joint configurations, next to two EAIK calls per pose (one per arm),
   * EAIK (PyPI ``eaik``, C++ analytic IK by sub-problem decomposition), built from the same screw axes
     (H = axis directions, P = offsets between points on consecutive axes), batched on 1 and 2 threads,
   * Pinocchio's damped least-squares CLIK as in Pinocchio's documentation (random start, eps 1e-4,
     1000 iterations, DT 0.1, damping 1e-12) on a subset, with its success rate.
-Prints poses per second, solutions found, worst pose error (checked with Pinocchio FK), ratios, and whether
-the floors hold: batched analytic at least as fast per pose as EAIK, the same solution sets as EAIK, and at
-least 1,000x faster per pose than CLIK. Timings are best-of-``--repeat`` wall times on this machine.
+Prints poses per second, solutions found, worst pose error (checked with Pinocchio FK), the speed-ups over
+EAIK side by side, and whether the floors hold (issue 11): batched analytic >= 3x EAIK batched on 1 thread,
+single-pose analytic at least as fast as EAIK's single call, the same solution sets as EAIK, and at least
+1,000x faster per pose than CLIK. Timings are best-of-``--repeat`` wall times on this machine; the compiled
+kernels are loaded (or compiled, on a cold numba cache: the time is printed) before any timing.
 
     python scripts/bench_ik.py                      # arm 1, 10,000 poses
     python scripts/bench_ik.py --arm arm2 -n 100000 --clik-samples 100 --out results/bench_ik
@@ -27,7 +32,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from taccs.kinematics.ik import angle_distance, wrap_angle
+from taccs.kinematics import _ik_kernels
+from taccs.kinematics.ik import angle_distance, ik_batch_reference, wrap_angle
 from taccs.kinematics.robot import FRAME2, FRAME3, Arm, Robot, load_robot
 
 SET_TOL = 1e-6  # rad: two solutions are the same if every joint agrees to this (EAIK's own precision)
@@ -147,6 +153,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--strict", action="store_true", help="exit 1 if a floor is missed")
     args = parser.parse_args(argv)
 
+    t0 = time.perf_counter()
+    compiled = _ik_kernels.wait_all()
+    t_jit = time.perf_counter() - t0
     robot = load_robot(args.urdf)
     arm: Arm = getattr(robot, args.arm)
     rng = np.random.default_rng(args.seed)
@@ -163,6 +172,11 @@ def main(argv: list[str] | None = None) -> int:
     err = pose_errors(pin_arm.fk(qb[idx]), T[idx[0]])
     results["analytic batched"] = _res(t, n, valid.sum(), err, 1.0)
     ours = [qb[i][valid[i]] for i in range(n)]
+    geom, lo, hi = arm.geometry, arm.lower, arm.upper
+    ik_batch_reference(geom, T[:100], lo, hi)
+    t, (qr, vr) = _best_time(lambda: ik_batch_reference(geom, T, lo, hi), args.repeat)
+    results["batched (numpy ref)"] = _res(t, n, vr.sum(), err, 1.0)
+    batch_match = bool((vr == valid).all() and np.abs(qr[vr] - qb[valid]).max() <= SINGLE_TOL)
 
     # single-pose analytic (scalar code), then EAIK's single-pose call on the same poses
     m = min(args.single_samples, n)
@@ -175,6 +189,28 @@ def main(argv: list[str] | None = None) -> int:
         sols[i].shape == ours[i].shape
         and (len(sols[i]) == 0 or np.abs(sols[i] - ours[i]).max() <= SINGLE_TOL)
         for i in range(m)
+    )
+    t, sols_ref = _best_time(lambda: [arm._ik_reference(x) for x in singles], args.repeat)
+    results["single (Python ref)"] = _res(t, m, sum(len(s) for s in sols_ref), err, 1.0)
+    single_match &= all(np.array_equal(a, b) for a, b in zip(sols, sols_ref, strict=True))
+
+    # the 64-branch TACCS IK on FK of random 12-joint configurations
+    q12 = rng.uniform(robot.lower, robot.upper, (n, 12))
+    T2, T3 = robot.fk(q12)
+    robot.ik_batch(T2[:100], T3[:100])
+    t, (qt, vt) = _best_time(lambda: robot.ik_batch(T2, T3), args.repeat)
+    results["TACCS batched (64)"] = _res(t, n, vt.sum(), (np.nan, np.nan), 1.0)
+    t, (qtr, vtr) = _best_time(lambda: robot._ik_batch_reference(T2, T3), args.repeat)
+    results["TACCS batched (ref)"] = _res(t, n, vtr.sum(), (np.nan, np.nan), 1.0)
+    pairs = list(zip(T2[:m], T3[:m], strict=True))
+    t, st = _best_time(lambda: [robot.ik(a, b) for a, b in pairs], args.repeat)
+    results["TACCS single (64)"] = _res(t, m, sum(len(s) for s in st), (np.nan, np.nan), 1.0)
+    t, str_ = _best_time(lambda: [robot._ik_reference(a, b) for a, b in pairs], args.repeat)
+    results["TACCS single (ref)"] = _res(t, m, sum(len(s) for s in str_), (np.nan, np.nan), 1.0)
+    taccs_match = bool((vt == vtr).all() and np.abs(qt[vt] - qtr[vtr]).max() <= SINGLE_TOL)
+    taccs_match &= all(
+        a.shape == b.shape and (len(a) == 0 or np.abs(a - b).max() <= SINGLE_TOL)
+        for a, b in zip(st, str_, strict=True)
     )
 
     # EAIK
@@ -219,6 +255,10 @@ def main(argv: list[str] | None = None) -> int:
     for r in results.values():
         r["ratio_to_batched"] = r["us_per_pose"] / base
     print(f"bench_ik: {args.arm}, {n} poses (seed {args.seed}), best of {args.repeat}")
+    print(
+        f"compiled IK kernels: {'loaded' if compiled else 'UNAVAILABLE (references timed twice)'} "
+        f"in {t_jit:.2f} s (numba import included; a cold cache compiles here)"
+    )
     header = (
         f"{'method':22} {'poses':>7} {'us/pose':>10} {'poses/s':>11} {'sol/pose':>9} {'success':>8} "
         f"{'max pos err':>12} {'max rot err':>12} {'x batched':>10}"
@@ -232,20 +272,29 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['max_rotation_error_rad']:>12.2e} {r['ratio_to_batched']:>10.1f}"
         )
     print(f"\nsingle-pose IK == batched IK (to {SINGLE_TOL:g} rad) on {m} poses: {single_match}")
-    if "EAIK single" in results:
-        ratio = results["analytic single"]["us_per_pose"] / results["EAIK single"]["us_per_pose"]
-        print(
-            f"single pose: analytic {results['analytic single']['us_per_pose']:.2f} us, "
-            f"EAIK {results['EAIK single']['us_per_pose']:.2f} us per call: {ratio:.1f}x EAIK"
-        )
+    print(f"compiled == references (to {SINGLE_TOL:g} rad): arm batched {batch_match}, TACCS {taccs_match}")
     floors = {}
+    if "EAIK single" in results:
+        us = {k_: r["us_per_pose"] for k_, r in results.items()}
+        e1, es = us["EAIK batched 1 thr"], us["EAIK single"]
+        print("speed-up over EAIK (EAIK time / ours, same run; TACCS against two EAIK calls, one per arm):")
+        for label, ours_key, ref_key, eaik_us in (
+            ("arm, batched", "analytic batched", "batched (numpy ref)", e1),
+            ("arm, single pose", "analytic single", "single (Python ref)", es),
+            ("TACCS 64, batched", "TACCS batched (64)", "TACCS batched (ref)", 2.0 * e1),
+            ("TACCS 64, single pose", "TACCS single (64)", "TACCS single (ref)", 2.0 * es),
+        ):
+            print(
+                f"  {label:22} {us[ours_key]:8.3f} us = {eaik_us / us[ours_key]:5.2f}x EAIK "
+                f"({eaik_us:.3f} us); reference {us[ref_key]:8.3f} us = {eaik_us / us[ref_key]:5.2f}x"
+            )
+        floors["batched >= 3x EAIK (1 thread) per pose"] = 3.0 * base <= e1
+        floors["single pose at least as fast as EAIK's single call"] = us["analytic single"] <= es
     if set_match is not None:
-        e1 = results["EAIK batched 1 thr"]["us_per_pose"]
         print(
             f"same solution sets as EAIK (to {SET_TOL:g} rad): {set_match['poses_same_set']}/{n} poses, "
             f"worst distance {set_match['worst_distance_rad']:.2e} rad"
         )
-        floors["batched <= EAIK (1 thread) per pose"] = base <= e1
         floors["same solution sets as EAIK"] = set_match["poses_same_set"] == n
     floors[">= 1000x faster than CLIK"] = results["Pinocchio CLIK"]["us_per_pose"] >= 1000.0 * base
     for name, passed in floors.items():
@@ -260,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
             "eaik_sets": set_match,
             "floors": {k_: bool(v) for k_, v in floors.items()},
             "single_equals_batched": single_match,
+            "compiled_equals_references": {"arm_batched": batch_match, "taccs": taccs_match},
+            "compiled_kernels": {"available": compiled, "load_or_compile_s": t_jit},
         }
         (args.out / f"bench_ik_{args.arm}.json").write_text(json.dumps(report, indent=2))
     return 1 if args.strict and not all(floors.values()) else 0
