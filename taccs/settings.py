@@ -142,6 +142,8 @@ class SearchSettings:
             refinement then restores the clearance of a start that lacks it).
         max_constrained: at most this many refinements with the clearance constraints per search (they cost
             about 0.1-1 s each; the kinematic ones a few ms).
+        hops: perturbation restarts from the best certified target when its clearance constraints are active
+            (:func:`taccs.planning.direct.certified_best`); 0: none.
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ).
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
@@ -155,7 +157,8 @@ class SearchSettings:
     starts_per_branch: int = 3
     screen_samples: int = 9
     exact_samples: int = 0
-    max_constrained: int = 8
+    max_constrained: int = 4
+    hops: int = 6
     constrained_per_basin: int = 3
     margin: float = 0.001
 
@@ -171,6 +174,7 @@ class SearchSettings:
         for name in names:
             _check("SearchSettings", name, getattr(self, name), 1, integer=True)
         _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
+        _check("SearchSettings", "hops", self.hops, 0, integer=True)
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)

@@ -184,7 +184,9 @@ def plan_bilayer(
             chosen = (r, cert)
         if config.polish:
             starts = sorted([best, *others, *screened], key=lambda s: s.value)
-            found = certified_best(ws, config, starts, kind="eq11", progress=progress, stage="layer1_refine")
+            found = certified_best(
+                ws, config, starts, rng, kind="eq11", progress=progress, stage="layer1_refine"
+            )
             if found is not None and (chosen is None or found[0].value < chosen[0].value):
                 chosen = found
         if chosen is not None:

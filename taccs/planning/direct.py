@@ -29,6 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from taccs.errors import PlanningError
+from taccs.kinematics.pose import frame2_params
 from taccs.planning.certification import MotionCertificate, certify_motion
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import (
@@ -39,7 +40,7 @@ from taccs.planning.refine import (
     motion_clearance,
     refine_target,
 )
-from taccs.planning.screening import Start, screen_starts
+from taccs.planning.screening import Start, branch_table, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 from taccs.trajectory.motion import Motion
@@ -52,12 +53,16 @@ Progress = Callable[[str, int, float], None]
 
 #: Refinements of one start after a failed certificate (each imposes the failing sample).
 _RECERTIFY_ROUNDS = 3
+#: Perturbation of a hop: this fraction of the box for the frame-2 position, this many rad for its angles.
+_HOP_POSITION = 0.05
+_HOP_ANGLE = 0.15
 
 
 def certified_best(
     ws: Workspace,
     config: PlannerConfig,
     starts: list[Start],
+    rng: np.random.Generator,
     *,
     kind: str = "eq8",
     progress: Progress | None = None,
@@ -68,8 +73,9 @@ def certified_best(
     Every start is first refined on the kinematic problem alone (cheap). Candidates are then taken in
     increasing objective order: a kinematic optimum whose motion keeps the clearance is certified; one that
     does not is refined again with the clearance constraints and goes back into the queue with its new value;
-    a start is certified as it is. The first certified candidate is returned: nothing left in the queue has a
-    lower value, and a constrained refinement is never better than the kinematic one it comes from.
+    a start is certified as it is. The first certified candidate is the best of the queue: nothing left has a
+    lower value, and a constrained refinement is never better than the kinematic one it comes from. If the
+    clearance was active, perturbation restarts from it follow (:func:`_hop`, ``SearchSettings.hops``).
 
     Returns:
         (the target, its certificate), or None when nothing could be certified.
@@ -117,8 +123,48 @@ def certified_best(
         seen.append(r.q)
         cert, r = _certify_or_repair(ws, config, r, kind)
         if cert.ok:
+            if n_constrained and config.search.hops:
+                return _hop(ws, config, r, cert, kind, rng)
             return r, cert
     return None
+
+
+def _hop(
+    ws: Workspace,
+    config: PlannerConfig,
+    best: Refined,
+    cert: MotionCertificate,
+    kind: str,
+    rng: np.random.Generator,
+) -> tuple[Refined, MotionCertificate]:
+    """Perturbation restarts (basin hopping) from a certified target whose clearance constraints are active.
+
+    Where obstacles decide the optimum, the feasible set has many local minima along its boundary and the
+    refinement ends in the one its start leads to. Each hop perturbs the incumbent's frame-2 pose (a few % of
+    the box, 0.15 rad), takes the IK branch pair nearest the incumbent, refines with the clearance
+    constraints and keeps the result if it is lower and certified.
+    """
+    p = ws.problem
+    span = p.bounds[:, 1] - p.bounds[:, 0]
+    scale = np.concatenate([_HOP_POSITION * span[:3], np.full(3, _HOP_ANGLE)])
+    for _ in range(config.search.hops):
+        pose = frame2_params(ws.robot.fk(best.q)[0]) + rng.normal(0.0, 1.0, 6) * scale
+        table = branch_table(ws, np.clip(pose, p.bounds[:, 0], p.bounds[:, 1])[None])
+        i, j = np.nonzero(table.ok1[0][:, None] & table.ok2[0][None, :])
+        if i.size == 0:
+            continue
+        q = table.targets(np.zeros(i.size, dtype=np.intp), i, j)
+        q0 = q[np.argmin(np.abs(q - best.q).sum(axis=1))]
+        free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
+        r = refine_target(
+            ws, q0, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
+        )
+        if not (r.ok and r.value < best.value - 1e-12):
+            continue
+        c, r = _certify_or_repair(ws, config, r, kind)
+        if c.ok and r.value < best.value:
+            best, cert = r, c
+    return best, cert
 
 
 def _certify_or_repair(ws: Workspace, config: PlannerConfig, r: Refined, kind: str) -> tuple:
@@ -161,7 +207,7 @@ def plan_direct(
         progress("screen", 1, min((s.value for s in starts), default=float("inf")))
     if not starts:
         raise screen.failure(ws.problem.name, ws.problem.clearance_threshold)
-    best = certified_best(ws, config, starts, progress=progress)
+    best = certified_best(ws, config, starts, rng, progress=progress)
     if best is None:
         raise PlanningError(
             f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "

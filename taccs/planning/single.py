@@ -133,7 +133,7 @@ def plan_single(
     best = (q_pso, times_pso, float(res.f), cert_pso) if cert_pso.ok else None
     if config.polish:
         starts = sorted([*(s for s in personal if s is not None), *screened], key=lambda s: s.value)
-        found = certified_best(ws, config, starts, progress=progress, stage="single_refine")
+        found = certified_best(ws, config, starts, rng, progress=progress, stage="single_refine")
         if found is not None and (best is None or found[0].value < best[2]):
             r, cert = found
             best = (r.q, r.times, r.value, cert)
