@@ -61,6 +61,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import scipy
+import scipy.stats
 from numpy.typing import NDArray
 from scipy.optimize import differential_evolution, minimize
 from scipy.spatial.transform import Rotation
@@ -563,6 +564,7 @@ class Found:
 @dataclass
 class Settings:
     samples: int = 20000
+    screen_budget: int = 20000
     starts: int = 8
     opt_step: float = 1.0 * DEG
     verify_step: float = 0.5 * DEG
@@ -576,6 +578,7 @@ class Settings:
     hop_sigma: float = 15.0 * DEG
     maxiter: int = 150
     rounds: int = 4
+    solve_cap: float = 30.0
     seed: int = 0
     time_budget: float = 300.0
 
@@ -663,7 +666,7 @@ class Search:
                 starts.append(q)
                 if len(starts) >= k:
                     break
-            if checked > 40 * k + 200:
+            if checked >= self.settings.screen_budget:
                 break
         log(
             f"  {objective}: {len(starts)} starts from {checked} screened "
@@ -850,6 +853,12 @@ class Search:
             {"type": "eq", "fun": lambda x: evaluate(x)[0], "jac": lambda x: evaluate(x)[1] @ _PAD},
             {"type": "ineq", "fun": lambda x: evaluate(x)[2], "jac": lambda x: evaluate(x)[3]},
         ]
+        t_start = time.perf_counter()
+
+        def cap(_x: NDArray) -> None:
+            if time.perf_counter() - t_start > s.solve_cap:
+                raise StopIteration
+
         try:
             res = minimize(
                 fun,
@@ -859,6 +868,7 @@ class Search:
                 bounds=bounds,
                 constraints=cons,
                 options={"maxiter": s.maxiter, "ftol": 1e-12},
+                callback=cap,
             )
         except (ValueError, np.linalg.LinAlgError) as exc:
             log(f"    SLSQP failed: {exc}")
@@ -915,7 +925,7 @@ class Search:
                 f"  (best {b.value if b else math.nan:.6f}, {time.perf_counter() - t:.1f} s)"
             )
 
-    def de_route(self, objective: str) -> None:
+    def de_route(self, objective: str, seeds: list[NDArray] | None = None) -> None:
         """Differential evolution over the six frame-2 variables; its best pose's branch polished by SLSQP."""
         s, lim = self.settings, self.lim
         if s.de_iter <= 0:
@@ -948,12 +958,21 @@ class Search:
                     return float(vals[i])
             return float(vals[order[0]]) + 5.0
 
+        # the initial population: Latin hypercube, with the frame-2 poses of the screened starts in it
+        n_pop = s.de_pop * 6
+        init = scipy.stats.qmc.scale(
+            scipy.stats.qmc.LatinHypercube(d=6, seed=self.rng).random(n_pop), b[:, 0], b[:, 1]
+        )
+        for i, q in enumerate((seeds or [])[: n_pop // 3]):
+            T2 = self.em.frames(q)[0]
+            z = np.r_[T2.translation, eq2_angles(T2.rotation)]
+            init[i] = np.clip(z, b[:, 0], b[:, 1])
         t = time.perf_counter()
         res = differential_evolution(
             value,
             list(map(tuple, b)),
             maxiter=s.de_iter,
-            popsize=s.de_pop,
+            init=init,
             seed=int(self.rng.integers(2**31)),
             polish=False,
             tol=1e-8,
@@ -1005,9 +1024,10 @@ class Search:
         qcand = self.ik_candidates(self.random_poses(s.samples))
         log(f"  {len(qcand)} IK branch pairs within the limits ({time.perf_counter() - t:.1f} s)")
         for obj in objectives:
+            self.t0 = time.perf_counter()  # the time budget is per objective
             starts = self.collect_starts(obj, qcand, s.starts)
             self.run_starts(obj, starts, "sample")
-            self.de_route(obj)
+            self.de_route(obj, starts)
             self.hop_route(obj)
             b = self.best(obj)
             log(f"  {obj}: best {b.value if b else math.nan:.6f}")
@@ -1058,6 +1078,7 @@ def describe(search: Search, objective: str, settings: Settings) -> dict[str, An
         "value": best.value,
         "verified": ok,
         "failed_checks": sorted(set(c1.reasons + c4.reasons)) if motion else ct.reasons,
+        "constraints": "clearance along both motions" if motion else "clearance at the target only",
         "F": float(lim.F(q)),
         "T_A1": float(t1),
         "T_A2": float(t2),
@@ -1075,7 +1096,11 @@ def describe(search: Search, objective: str, settings: Settings) -> dict[str, An
             "gamma": float(ang[2] / DEG),
         },
         "fk_residual": {"position_m": c1.fk_pos_err, "rotation_rad": c1.fk_rot_err},
-        "clearance_at_target_mm": ct.min_clear * 1e3,
+        "clearance_target_mm": ct.min_clear * 1e3,
+        "clearance_target_pair": list(ct.min_clear_pair),
+        "self_distance_target_mm": ct.min_self * 1e3,
+        # along both motions at 4x the verification density (signed: negative inside an obstacle)
+        "motion_feasible": bool(c1.ok and c4.ok),
         "min_clearance_mm": c4.min_clear * 1e3,
         "min_clearance_pair": list(c4.min_clear_pair),
         "min_clearance_where": c4.min_clear_where,
@@ -1101,6 +1126,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", nargs="+", default=_DEFAULT_CASES)
     parser.add_argument("--objectives", nargs="+", choices=OBJECTIVES, default=list(OBJECTIVES))
     parser.add_argument("--samples", type=int, default=d.samples, help="random frame-2 poses")
+    parser.add_argument(
+        "--screen-budget", type=int, default=d.screen_budget, help="candidates screened for starts"
+    )
     parser.add_argument("--starts", type=int, default=d.starts, help="SLSQP starts from the samples")
     parser.add_argument("--de-iter", type=int, default=d.de_iter, help="DE generations (0: no DE)")
     parser.add_argument("--de-pop", type=int, default=d.de_pop, help="DE population per variable")
@@ -1110,7 +1138,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--verify-step", type=float, default=d.verify_step / DEG, help="[deg]")
     parser.add_argument("--margin", type=float, default=d.margin * 1e3, help="clearance margin [mm]")
     parser.add_argument("--maxiter", type=int, default=d.maxiter, help="SLSQP iterations")
-    parser.add_argument("--time-budget", type=float, default=d.time_budget, help="[s] per case")
+    parser.add_argument("--solve-cap", type=float, default=d.solve_cap, help="[s] per SLSQP run")
+    parser.add_argument("--time-budget", type=float, default=d.time_budget, help="[s] per objective")
     parser.add_argument("--seed", type=int, default=d.seed)
     parser.add_argument("--out", type=Path, default=Path("out/best_known.json"))
     parser.add_argument(
@@ -1120,6 +1149,7 @@ def main(argv: list[str] | None = None) -> int:
     settings = Settings(
         samples=args.samples,
         starts=args.starts,
+        screen_budget=args.screen_budget,
         de_iter=args.de_iter,
         de_pop=args.de_pop,
         hops=args.hops,
@@ -1128,6 +1158,7 @@ def main(argv: list[str] | None = None) -> int:
         verify_step=args.verify_step * DEG,
         margin=args.margin * 1e-3,
         maxiter=args.maxiter,
+        solve_cap=args.solve_cap,
         time_budget=args.time_budget,
         seed=args.seed,
     )
@@ -1176,7 +1207,8 @@ def main(argv: list[str] | None = None) -> int:
             log(
                 f"{case.name} {obj}: {desc['value']:.6f} (F {desc['F']:.6f}, T {desc['T_A1']:.4f} + "
                 f"{desc['T_A2']:.4f} s, Path {desc['Path']:.4f}, f_b1 {desc['f_b1']:.6f}), clearance "
-                f"{desc['min_clearance_mm']:.2f} mm {desc['min_clearance_pair']}, reached by "
+                f"{desc['min_clearance_mm']:.2f} mm {desc['min_clearance_pair']} along the motion, "
+                f"{desc['clearance_target_mm']:.2f} mm at the target, reached by "
                 f"{desc['restarts_reaching']}/{desc['local_solves']} local solves{tag}"
             )
         best_f = entry["objectives"].get("F")

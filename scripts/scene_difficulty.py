@@ -5,8 +5,9 @@ Random targets are drawn as the planners' layer 1 sees them: frame-2 poses unifo
 rotations within its angle rows) and every IK branch pair within the joint limits. A candidate is free when
 both straight joint-space motions (arm 1, then arm 2) keep the exact Coal clearance >= the threshold and no
 self-contact at samples at most ``--step`` of the largest joint stroke apart (the check of
-``scripts/best_known.py``: a coarse screen, then the full check of the survivors). Prints and writes (``--out``)
-the fractions of poses with IK, of candidates (pose x branch pair) free, and of poses with at least one free
+``scripts/best_known.py``: a coarse screen, then the full check of the survivors). Prints and writes
+(``--out``) the fractions of poses with IK, of candidates (pose x branch pair) free, and of poses with at
+least one free
 branch pair.
 
 Example::
@@ -50,7 +51,9 @@ def free_fraction(search: bk.Search, n_poses: int, step: float, max_candidates: 
         if search.screen(qc, True):
             free[k] = bk.verify(search.em, lim, qc, step, True).ok
         if k and k % 2000 == 0:
-            bk.log(f"  {k}/{len(pick)} candidates, {free[:k].mean():.2%} free ({time.perf_counter() - t:.0f} s)")
+            bk.log(
+                f"  {k}/{len(pick)} candidates, {free[:k].mean():.2%} free ({time.perf_counter() - t:.0f} s)"
+            )
     checked_poses = np.unique(pose_idx[pick])
     free_poses = np.unique(pose_idx[pick][free])
     return {
