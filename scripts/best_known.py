@@ -602,6 +602,7 @@ class Search:
         self.robot = self.case.robot
         self.target_se3 = pin.SE3(self.lim.target)
         self.n_solves = {o: 0 for o in OBJECTIVES}
+        self.wall: dict[str, float] = {}
         self.t0 = time.perf_counter()
 
     # ------------------------------------------------------------------------------- feasibility screens
@@ -1030,7 +1031,8 @@ class Search:
             self.de_route(obj, starts)
             self.hop_route(obj)
             b = self.best(obj)
-            log(f"  {obj}: best {b.value if b else math.nan:.6f}")
+            self.wall[obj] = time.perf_counter() - self.t0
+            log(f"  {obj}: best {b.value if b else math.nan:.6f} ({self.wall[obj]:.0f} s)")
 
 
 _PAD = np.zeros((12, 26))
@@ -1197,8 +1199,27 @@ def main(argv: list[str] | None = None) -> int:
             else str(path),
             "objectives": {},
         }
+        previous = result["cases"].get(case.name, {}).get("objectives", {}) if args.merge else {}
+        entry["objectives"] = {k: v for k, v in previous.items() if k not in args.objectives}
         for obj in args.objectives:
             desc = describe(search, obj, settings)
+            if desc is not None:
+                desc["search"] = budgets
+                desc["wall_time_s"] = search.wall.get(obj, math.nan)
+            old = previous.get(obj)
+            if (
+                old
+                and old.get("verified")
+                and (desc is None or not desc["verified"] or old["value"] <= desc["value"])
+            ):
+                # an earlier run holds the better verified optimum: keep it, note this run beside it
+                summary = None
+                if desc is not None:
+                    summary = {k: desc[k] for k in ("value", "route", "restarts_reaching", "local_solves")}
+                    summary.update(seed=budgets["seed"], wall_time_s=desc["wall_time_s"])
+                old.setdefault("other_runs", []).append(summary)
+                desc = old
+                log(f"{case.name} {obj}: keeping the earlier {old['value']:.6f}")
             entry["objectives"][obj] = desc
             if desc is None:
                 log(f"{case.name} {obj}: no feasible solution found")
@@ -1216,7 +1237,6 @@ def main(argv: list[str] | None = None) -> int:
             # the fields the campaign summary and reproduce_tables read
             entry.update(F=best_f["F"], T=best_f["T"], Path=best_f["Path"], q_T=best_f["q_T"])
         entry["wall_time_s"] = time.perf_counter() - t0
-        entry["search"] = budgets
         result["cases"][case.name] = entry
         args.out.write_text(json.dumps(result, indent=2) + "\n")
     log(f"wrote {args.out}")
