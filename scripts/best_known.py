@@ -1018,7 +1018,16 @@ class Search:
             if starts:
                 self.run_starts(objective, starts, f"hop{h}")
 
-    def run(self, objectives: list[str]) -> None:
+    def cross_starts(self, others: list[NDArray]) -> list[NDArray]:
+        """Configurations (of other cases' optima) that reach this case's target, as starts."""
+        out = []
+        for q in others:
+            err, _ = self.em.pose_error(np.asarray(q, float), self.target_se3)
+            if np.abs(err).max() < 1e-6:
+                out.append(np.asarray(q, float))
+        return out
+
+    def run(self, objectives: list[str], others: list[NDArray] | None = None) -> None:
         s = self.settings
         log(f"{self.case.name}: sampling {s.samples} frame-2 poses")
         t = time.perf_counter()
@@ -1028,6 +1037,10 @@ class Search:
             self.t0 = time.perf_counter()  # the time budget is per objective
             starts = self.collect_starts(obj, qcand, s.starts)
             self.run_starts(obj, starts, "sample")
+            cross = self.cross_starts(others or [])
+            if cross:
+                log(f"  {obj}: {len(cross)} starts from the optima of other cases with this target")
+                self.run_starts(obj, cross, "cross")
             self.de_route(obj, starts)
             self.hop_route(obj)
             b = self.best(obj)
@@ -1143,6 +1156,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--solve-cap", type=float, default=d.solve_cap, help="[s] per SLSQP run")
     parser.add_argument("--time-budget", type=float, default=d.time_budget, help="[s] per objective")
     parser.add_argument("--seed", type=int, default=d.seed)
+    parser.add_argument(
+        "--seed-from",
+        type=Path,
+        default=None,
+        help="a best_known JSON: its optima that reach a case's target are also starts (route 'cross')",
+    )
     parser.add_argument("--out", type=Path, default=Path("out/best_known.json"))
     parser.add_argument(
         "--merge", action="store_true", help="update the cases in --out, keep its other cases"
@@ -1192,7 +1211,11 @@ def main(argv: list[str] | None = None) -> int:
         case = load_case(path)
         t0 = time.perf_counter()
         search = Search(case, settings)
-        search.run(list(args.objectives))
+        others = []
+        if args.seed_from is not None and args.seed_from.is_file():
+            for c in json.loads(args.seed_from.read_text())["cases"].values():
+                others += [e["q_T"] for e in c.get("objectives", {}).values() if e]
+        search.run(list(args.objectives), others)
         entry: dict[str, Any] = {
             "case_file": str(Path(path).resolve().relative_to(_REPO))
             if Path(path).resolve().is_relative_to(_REPO)
