@@ -27,9 +27,9 @@ _REPO = Path(__file__).resolve().parents[1]
 _DEFAULT_CASES = [
     "case1",
     "case2",
-    "scenes/sceneA_blocked_sweep",
-    "scenes/sceneB_narrow_windows",
-    "scenes/sceneC_under_shelf",
+    "sceneA_blocked_sweep",
+    "sceneB_narrow_windows",
+    "sceneC_under_shelf",
 ]
 
 

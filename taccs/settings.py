@@ -157,9 +157,9 @@ class SearchSettings:
     starts_per_branch: int = 3
     screen_samples: int = 9
     exact_samples: int = 0
-    max_constrained: int = 4
+    max_constrained: int = 12
     hops: int = 6
-    constrained_per_basin: int = 3
+    constrained_per_basin: int = 6
     margin: float = 0.001
 
     def __post_init__(self) -> None:

@@ -387,10 +387,10 @@ def test_shipped_examples_load_by_name_from_anywhere(tmp_path: Path, monkeypatch
     assert case.path == data.example_case("case1") and case.robot_path == data.urdf_path()
     assert taccs.load_robot().urdf_path == data.urdf_path()
     assert load_spec("smoke").cases == (data.example_case("case1").resolve(),)
-    assert set(data.example_cases()) == {"case1", "case2"} and set(data.example_specs()) == {
-        "smoke",
-        "table3",
-    }
+    scenes = {p.stem for p in (data.CONFIGS_DIR / "scenes").glob("*.yaml")}
+    assert len(scenes) >= 3 and set(data.example_cases()) == {"case1", "case2"} | scenes
+    assert set(data.example_specs()) == {"smoke", "table3"}
+    assert load_case("sceneA_blocked_sweep").path == data.CONFIGS_DIR / "scenes" / "sceneA_blocked_sweep.yaml"
     with pytest.raises(CaseFileError, match="shipped examples, loadable by name: case1, case2"):
         load_case("case3")
 

@@ -227,7 +227,7 @@ def _independent_check(case, plan) -> None:  # noqa: ANN001
 def _best_known(name: str, key: str = "F") -> float | None:
     if not BEST_KNOWN.is_file():
         return None
-    entry = json.loads(BEST_KNOWN.read_text()).get(name)
+    entry = json.loads(BEST_KNOWN.read_text()).get("cases", {}).get(name)
     if not isinstance(entry, dict):
         return None
     value = entry.get(key)
@@ -340,3 +340,21 @@ def test_searches_name_the_constraint_themselves(case1, method: str) -> None:
         with pytest.raises(PlanningError) as info:
             METHODS[method](_workspace(bad), config, np.random.default_rng(0))
         assert info.value.constraint == constraint
+
+
+def test_direct_where_an_obstacle_decides_the_optimum() -> None:
+    """Scene A: an obstacle across case 1's optimal sweep. The clearance is active at the optimum, so the plan
+    is at the best known within the target gap and its exact clearance is within a few mm of the threshold."""
+    import taccs.planning.api as api
+    from taccs.case import load_case
+
+    case = load_case("sceneA_blocked_sweep")
+    plan = api.plan(case, seed=0)
+    _independent_check(case, plan)
+    reference = _best_known("sceneA_blocked_sweep") or 9.706
+    assert plan.F <= reference * (1 + DIRECT_RTOL)
+    case1_optimum = _best_known("case1") or 9.662
+    assert plan.F > case1_optimum  # the obstacle costs something: case 1's optimum is blocked
+    # Active clearance, certified close to the threshold (the refinement's margin is 1 mm; Coal's dense
+    # samples may sit a little above it between the constraint samples).
+    assert case.clearance_threshold <= plan.min_clearance_exact <= case.clearance_threshold + 0.005

@@ -41,9 +41,16 @@ def urdf_path(name: str = "taccs.urdf") -> Path:
     return URDF_DIR / name
 
 
+def _case_files() -> dict[str, Path]:
+    """Shipped case files by name: the paper's cases, then the test scenes (``configs/scenes``)."""
+    files = {p.stem: p for p in sorted((CONFIGS_DIR / "scenes").glob("*.yaml"))}
+    files.update({p.stem: p for p in sorted(CONFIGS_DIR.glob("*.yaml"))})
+    return files
+
+
 def example_cases() -> tuple[str, ...]:
-    """Names of the shipped example cases (``case1``, ``case2``)."""
-    return tuple(sorted(p.stem for p in CONFIGS_DIR.glob("*.yaml")))
+    """Names of the shipped example cases (``case1``, ``case2``) and test scenes (``configs/scenes``)."""
+    return tuple(sorted(_case_files()))
 
 
 def example_specs() -> tuple[str, ...]:
@@ -57,10 +64,10 @@ def example_case(name: str) -> Path:
     Raises:
         KeyError: no shipped case of that name (the message lists them).
     """
-    p = CONFIGS_DIR / f"{name}.yaml"
-    if name not in example_cases():
-        raise KeyError(f"no shipped example case {name!r}; shipped: {', '.join(example_cases())}")
-    return p
+    files = _case_files()
+    if name not in files:
+        raise KeyError(f"no shipped example case {name!r}; shipped: {', '.join(sorted(files))}")
+    return files[name]
 
 
 def example_spec(name: str) -> Path:
@@ -85,9 +92,10 @@ def find_case(path_or_name: str | Path) -> Path:
     path and is returned as given (the loader then names it if it does not exist).
     """
     p = Path(path_or_name)
-    if p.exists() or not _is_bare_name(str(path_or_name)) or p.name not in example_cases():
+    files = _case_files()
+    if p.exists() or not _is_bare_name(str(path_or_name)) or p.name not in files:
         return p
-    return CONFIGS_DIR / f"{p.name}.yaml"
+    return files[p.name]
 
 
 def find_spec(path_or_name: str | Path) -> Path:
