@@ -150,3 +150,16 @@ pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   single: {w: 0.8, phi: 0.10, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
+
+# DIFFICULTY (measured on this file; rerun the commands to check):
+# - The F optimum of case 1 (docs/results/best_known.json, case1, F = 9.661920; a family of equal-F
+#   targets) is infeasible here: `python scripts/scene_difficulty.py configs/scenes/sceneA_blocked_sweep.yaml
+#   --poses 0 --check-q docs/results/best_known.json:case1` prints clearance -187.99 mm (R15 inside S1)
+#   for the committed case-1 target; an earlier member of the family gave -143.8 mm.
+# - The scene still has solutions, and clearance decides its optimum: scripts/best_known.py finds
+#   F = 9.705609 (+0.45 % over case 1) with S1 ACTIVE (R16-S1 at 50.02 mm, arm 1 at s = 0.50) and O6 at
+#   50.3 mm; the nearby local optima 9.705951 and 9.706289 show how rugged the boundary is (1 of 15 local
+#   solves reached the best in its run).
+# - Random free straight motions: 252 of 33,344 random pose x IK-branch candidates (0.76 %; case 1: 1.46 %),
+#   `python scripts/scene_difficulty.py configs/scenes/sceneA_blocked_sweep.yaml --poses 1000 --seed 0`
+#   (docs/results/scenes/difficulty_sceneA_blocked_sweep.json).

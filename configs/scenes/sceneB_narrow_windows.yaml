@@ -174,3 +174,13 @@ pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   single: {w: 0.8, phi: 0.10, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
+
+# DIFFICULTY (measured on this file; rerun the commands to check):
+# - `python scripts/scene_difficulty.py configs/scenes/sceneB_narrow_windows.yaml --poses 1000 --seed 0`:
+#   1000 frame-2 poses uniform in the box (uniform rotations), 521 with IK, 33,344 pose x IK-branch
+#   candidates within the joint limits, of which 97 (0.29 %) have both straight motions free (exact Coal
+#   clearance >= 50 mm and no self-contact at samples 0.5 deg apart); 2.1 % of the poses have a free
+#   candidate. Case 1, measured the same way: 487 (1.46 %) and 7.1 %. With 300 poses: 16 of 9,792 (0.16 %).
+#   (docs/results/scenes/difficulty_sceneB_narrow_windows.json.)
+# - The F optimum is still case 1's (9.661920), but it passes W2 at 50.37 mm: a planner has to find the
+#   one window that the optimum uses.

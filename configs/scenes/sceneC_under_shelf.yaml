@@ -103,8 +103,8 @@ capsule:
   p2: [6000, 0, 0]
   radius: 550
 
-# Table A1 "Target point 1". Orientation (docs/decisions.md): the paper's "same as the initial state" would
-# put the last link inside O5, so the tool axis points into the target surface: R = Rx(180 deg), tool along -z.
+# Scene C's target: 100 mm in front of O6's face toward the robot (x = 3580 mm), 50 mm below O6's top, with the
+# tool axis pointing into that face. The approach runs between O5's top (z = 850 mm) and the shelf S2 (z = 1400 mm).
 # rpy = [roll, pitch, yaw] means R = Rz(yaw) Ry(pitch) Rx(roll), the convention of Eq. 2.
 target:
   position: [3480, 0, 1050]
@@ -151,3 +151,12 @@ pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   single: {w: 0.8, phi: 0.10, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
+
+# DIFFICULTY (measured on this file; rerun the commands to check):
+# - `python scripts/scene_difficulty.py configs/scenes/sceneC_under_shelf.yaml --poses 1000 --seed 0`:
+#   480 of 1000 random poses with IK, 30,720 candidates, 0 with free straight motions (case 1: 1.46 %).
+#   Free motions exist only in thin sets: scripts/best_known.py screened 20,000 candidates in increasing F
+#   to find 3 starts, and its best, F = 10.973860 (frame 2 on the dx = 1500 mm bound; R22-O6 at 50.23 mm),
+#   was reached by 1 of 8 local solves (route: differential evolution, then SLSQP).
+# - The bounds bite: without the dy, dz and alpha rows above (case 1's box) the same search found
+#   F = 9.087 with frame 2 at alpha = -121.9 deg, dz = 2200 mm, which this file's bounds exclude.
