@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from taccs._arrays import frozen_array
 from taccs.description.joints import N_JOINTS
 from taccs.obstacles import BoxObstacle, CylinderObstacle, Obstacle
 
@@ -26,14 +27,6 @@ __all__ = ["FRAME2_VARIABLES", "Problem"]
 
 #: The six layer-1 variables of Eq. 2 (rows of :attr:`Problem.bounds`): three lengths [m], three angles [rad].
 FRAME2_VARIABLES = ("dx", "dy", "dz", "alpha", "beta", "gamma")
-
-
-def _array(name: str, value: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    arr = np.array(value, dtype=float)
-    if arr.shape != shape or not np.all(np.isfinite(arr)):
-        raise ValueError(f"Problem.{name} must be finite with shape {shape}, got shape {arr.shape}")
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +75,7 @@ class Problem:
             "a_max": (N_JOINTS,),
         }
         for name, shape in shapes.items():
-            object.__setattr__(self, name, _array(name, getattr(self, name), shape))
+            object.__setattr__(self, name, frozen_array(getattr(self, name), shape, f"Problem.{name}"))
         obstacles = tuple(self.obstacles)
         for obs in obstacles:
             if not isinstance(obs, BoxObstacle | CylinderObstacle):

@@ -322,6 +322,8 @@ class PlannerConfig:
         refine: the joint-space refinement.
         certification: the certificate of a returned motion.
         viapoints: motions through via-points (method ``"viapoints"``).
+        polish_search: the budget of that refinement (fewer constrained refinements and hops than the
+            default method's ``search``: the paper's methods already spent time in their swarms).
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -336,6 +338,9 @@ class PlannerConfig:
     refine: RefineSettings = field(default_factory=RefineSettings)
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
+    polish_search: SearchSettings = field(
+        default_factory=lambda: SearchSettings(max_constrained=3, constrained_per_basin=2, hops=2)
+    )
     polish: bool = True
     max_restarts: int = 5
     single_t_lower: float = 0.05
@@ -362,6 +367,7 @@ class PlannerConfig:
             "refine": dataclasses.asdict(self.refine),
             "certification": dataclasses.asdict(self.certification),
             "viapoints": dataclasses.asdict(self.viapoints),
+            "polish_search": dataclasses.asdict(self.polish_search),
             "polish": self.polish,
             "max_restarts": self.max_restarts,
             "single_t_lower": self.single_t_lower,
@@ -378,6 +384,9 @@ class PlannerConfig:
             search=SearchSettings(**d.get("search", {})),
             refine=RefineSettings(**d.get("refine", {})),
             certification=CertificationSettings(**d.get("certification", {})),
+            polish_search=SearchSettings(**d["polish_search"])
+            if "polish_search" in d
+            else cls().polish_search,
             viapoints=ViaPointSettings(**d.get("viapoints", {})),
             polish=bool(d.get("polish", True)),
             max_restarts=int(d.get("max_restarts", 5)),

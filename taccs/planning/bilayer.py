@@ -185,7 +185,13 @@ def plan_bilayer(
         if config.polish:
             starts = sorted([best, *others, *screened], key=lambda s: s.value)
             found = certified_best(
-                ws, config, starts, rng, kind="eq11", progress=progress, stage="layer1_refine"
+                ws,
+                config.replace(search=config.polish_search),
+                starts,
+                rng,
+                kind="eq11",
+                progress=progress,
+                stage="layer1_refine",
             )
             if found is not None and (chosen is None or found[0].value < chosen[0].value):
                 chosen = found

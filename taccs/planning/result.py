@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from taccs._arrays import frozen_array
 from taccs.trajectory.motion import Motion, MotionSample
 
 __all__ = [
@@ -106,14 +107,6 @@ def file_sha256(path: str | Path | None) -> str | None:
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
-def _arr(value: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    a = np.array(value, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"Plan.{name} must have shape {shape}, got {a.shape}")
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class Plan:
     """A planned TACCS motion and how it was found.
@@ -185,9 +178,13 @@ class Plan:
     timed_motion: Motion | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_start", _arr(self.q_start, (12,), "q_start"))
-        object.__setattr__(self, "q_target", _arr(self.q_target, (12,), "q_target"))
-        object.__setattr__(self, "frame2_pose", _arr(self.frame2_pose, (6,), "frame2_pose"))
+        object.__setattr__(self, "q_start", frozen_array(self.q_start, (12,), "Plan.q_start", finite=False))
+        object.__setattr__(
+            self, "q_target", frozen_array(self.q_target, (12,), "Plan.q_target", finite=False)
+        )
+        object.__setattr__(
+            self, "frame2_pose", frozen_array(self.frame2_pose, (6,), "Plan.frame2_pose", finite=False)
+        )
         for name in ("T_A1", "T_A2"):
             value = float(getattr(self, name))
             if not math.isfinite(value) or value < 0.0:

@@ -65,8 +65,25 @@ def _config(name: str, value: ArrayLike) -> NDArray[np.float64]:
     return arr
 
 
+class _StraightEdge:
+    """The geometry shared by every segment type: the straight joint-space line from q_from to q_to."""
+
+    q_from: NDArray[np.float64]
+    q_to: NDArray[np.float64]
+
+    @property
+    def stroke(self) -> NDArray[np.float64]:
+        """q_to - q_from, shape (12,) [rad]."""
+        return self.q_to - self.q_from
+
+    def at(self, sigma: ArrayLike) -> NDArray[np.float64]:
+        """Configurations at path parameters sigma in [0, 1], shape (n,) -> (n, 12) [rad]."""
+        sig = np.asarray(sigma, dtype=float)
+        return self.q_from + sig[..., None] * self.stroke
+
+
 @dataclass(frozen=True)
-class Segment:
+class Segment(_StraightEdge):
     """A straight joint-space segment timed by the quintic of Eq. 9.
 
     Attributes:
@@ -85,16 +102,6 @@ class Segment:
         if not np.isfinite(T) or T < 0.0 or (T == 0.0 and np.any(self.q_from != self.q_to)):
             raise ValueError(f"Segment.duration must be finite and >= 0 s (> 0 if it moves), got {T}")
         object.__setattr__(self, "duration", T)
-
-    @property
-    def stroke(self) -> NDArray[np.float64]:
-        """q_to - q_from, shape (12,) [rad]."""
-        return self.q_to - self.q_from
-
-    def at(self, sigma: ArrayLike) -> NDArray[np.float64]:
-        """Configurations at path parameters sigma in [0, 1], shape (n,) -> (n, 12) [rad]."""
-        sig = np.asarray(sigma, dtype=float)
-        return self.q_from + sig[..., None] * self.stroke
 
     def peak_velocity(self) -> NDArray[np.float64]:
         """Per joint, 15 |d| / (8 T), shape (12,) [rad/s]."""
@@ -135,7 +142,7 @@ def _limits(name: str, value: ArrayLike) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True, eq=False)
-class TimedSegment:
+class TimedSegment(_StraightEdge):
     """A straight joint-space segment with the time-optimal rest-to-rest profile under v / a limits.
 
     Every joint follows ``q(t) = q_from + s(t) (q_to - q_from)`` with one scalar ``s`` rising from 0 to 1 with
@@ -186,16 +193,6 @@ class TimedSegment:
     def _closed_duration(self) -> float:
         v, a = self._sdot, self._sddot
         return 2.0 * np.sqrt(1.0 / a) if v * v / a >= 1.0 else 1.0 / v + v / a
-
-    @property
-    def stroke(self) -> NDArray[np.float64]:
-        """q_to - q_from, shape (12,) [rad]."""
-        return self.q_to - self.q_from
-
-    def at(self, sigma: ArrayLike) -> NDArray[np.float64]:
-        """Configurations at path parameters sigma in [0, 1], shape (n,) -> (n, 12) [rad]."""
-        sig = np.asarray(sigma, dtype=float)
-        return self.q_from + sig[..., None] * self.stroke
 
     def _profile(self) -> tuple[float, float, float]:
         """(peak s-speed reached, acceleration time, coast time) of the trapezoid of s."""
