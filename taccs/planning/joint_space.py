@@ -2,10 +2,10 @@
 
 Variables ``x = (q (12), t (2), s (12))``: the 12 target joint angles, the motion times T_A1, T_A2 and the
 path slacks ``s >= |q - q_start|``, which make the path energy and the minimum time (a max over joints)
-linear and smooth. Equalities: frame 3 at the task pose (position and log3 rotation). Inequalities: the slacks, the
-closed forms of Eq. 9 (``t_i >= 15 s / (8 v)``, ``t_i^2 >= 10 s / (sqrt 3 a)``), ``t1 + t2 <= T_max``, the
-frame-2 box and orientation bounds, and the clearance rows: Coal's exact distance of a (segment, sigma,
-pair) ``>= DI_thred + margin`` with its joint-space gradient
+linear and smooth. Equalities: frame 3 at the task pose (position and log3 rotation). Inequalities: the
+slacks, the closed forms of Eq. 9 (``t_i >= 15 s / (8 v)``, ``t_i^2 >= 10 s / (sqrt 3 a)``),
+``t1 + t2 <= T_max``, the frame-2 box and orientation bounds, and the clearance rows: Coal's exact distance
+of a (segment, sigma, pair) ``>= DI_thred + margin`` with its joint-space gradient
 (:class:`~taccs.collision.pair_gradients.PairDistances`).
 The driver is :mod:`taccs.planning.refine`.
 """
