@@ -450,7 +450,7 @@ def main(argv: list[str] | None = None) -> int:
             f"mean {g['gap_mean_pct']:.2f} %"
         )  # fmt: skip
         print(f"  {g['case']} {g['method']:8s} best {g['F_best']:.3f} mean {g['F_mean']:.3f}{gap}")
-        if g["gap_best_pct"] < 0.0:
+        if g["gap_best_pct"] < -1e-4:  # below the best known by more than round-off
             print(
                 f"    note: a {g['method']} run beat the best-known F of {g['case']}; the best-known search "
                 "was too small (rerun scripts/best_known.py with more particles / restarts)"

@@ -22,6 +22,7 @@ why it is named ``"direct"``. Its randomness is only the scrambling of the scree
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import logging
 from collections.abc import Callable
@@ -53,6 +54,12 @@ Progress = Callable[[str, int, float], None]
 
 #: Refinements of one start after a failed certificate (each imposes the failing sample).
 _RECERTIFY_ROUNDS = 3
+#: A kinematic optimum colliding by at most this much beyond the threshold is also pushed out of the
+#: collision directly [m] (deeper ones take many trust-region steps and rarely lead anywhere better).
+_PUSH_DEPTH = 0.3
+#: Trust-region steps of such a push at most, and pushes per search (the best blocked optima first).
+_PUSH_ROUNDS = 8
+_MAX_PUSHES = 6
 #: Perturbation of a hop: this fraction of the box for the frame-2 position, this many rad for its angles.
 _HOP_POSITION = 0.05
 _HOP_ANGLE = 0.15
@@ -94,7 +101,7 @@ def certified_best(
     seen: list[np.ndarray] = []
     blocked: list[tuple[np.ndarray, int]] = []  # colliding kinematic optima, and how often they were tried
     count = len(queue)
-    n_constrained = 0
+    n_constrained = n_pushed = 0
     while queue:
         _, _, what, r, start = heapq.heappop(queue)
         if not r.ok:
@@ -106,8 +113,16 @@ def certified_best(
                 if blocked[hit][1] >= config.search.constrained_per_basin:
                     continue
                 blocked[hit] = (blocked[hit][0], blocked[hit][1] + 1)
-            elif motion_clearance(ws, r.q, config.refine, margin) < level:
+            elif (least := motion_clearance(ws, r.q, config.refine, margin)) < level:
                 blocked.append((r.q, 1))
+                if n_pushed < _MAX_PUSHES and least >= ws.problem.clearance_threshold - _PUSH_DEPTH:
+                    n_pushed += 1
+                    # A shallow collision: the blocked optimum itself, pushed out of it. The constrained
+                    # optimum is often just beside the kinematic one (an obstacle across its sweep).
+                    push = dataclasses.replace(config.refine, rounds=min(config.refine.rounds, _PUSH_ROUNDS))
+                    rc = refine_target(ws, r.q, obj, push, kind=kind, margin=margin)
+                    count += 1
+                    heapq.heappush(queue, (rc.value, count, "constrained", rc, start))
             else:
                 hit = -1
             if hit != -1:
