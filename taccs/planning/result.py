@@ -1,4 +1,4 @@
-"""The result of a planner run (:class:`Plan`), the planner settings, and the plan JSON ``taccs.plan/1``.
+"""The result of a planner run (:class:`Plan`) and the plan JSON (``taccs.plan/1``; ``/2`` with via-points).
 
 A :class:`Plan` is plain data: it does not hold the case or the robot, so it can be written to JSON and read
 back without either (:meth:`Plan.to_json`, :meth:`Plan.from_json`, :func:`load_plan`). Units are SI
@@ -112,7 +112,7 @@ class Plan:
     """A planned TACCS motion and how it was found.
 
     Attributes:
-        method: ``"bilayer"`` (Algorithm A2) or ``"single"`` (Algorithm A1).
+        method: the method that planned it (a name of ``taccs.settings.METHOD_NAMES``).
         seed: the seed the planner was run with (None if it drew fresh entropy).
         case_name, case_path, case_sha256: the case (file and its hash; path None if built in code).
         robot_name, robot_urdf, robot_sha256: the robot description.
