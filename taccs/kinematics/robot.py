@@ -344,6 +344,15 @@ class Robot:
             out[:, :, 6:] = np.array(q_arm2)[None, :, :]
         return out.reshape(k1 * k2, 12)
 
+    def arm2_target(self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike) -> NDArray[np.float64]:
+        """Arm 2's target in its own base frame, ``T_3_in_2 = T_2_in_1^-1 T_3_in_1`` (Eq. 3).
+
+        Shapes: (4, 4) or (N, 4, 4) frame-2 poses, a (4, 4) or (N, 4, 4) task pose -> (4, 4) or (N, 4, 4).
+        """
+        T2 = np.asarray(T_2_in_1, dtype=float)
+        out = _relative_poses(T2.reshape(-1, 4, 4), np.asarray(T_3_in_1, dtype=float))
+        return out[0] if T2.ndim == 2 else out
+
     def ik_batch(
         self, T_2_in_1: ArrayLike, T_3_in_1: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

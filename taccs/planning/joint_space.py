@@ -24,7 +24,7 @@ from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, RefineSettings
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, EFFORT_FACTOR, VELOCITY_PEAK_FACTOR
 
-__all__ = ["JointSpaceProblem", "project_arm2", "segment_configs", "solve"]
+__all__ = ["JointSpaceProblem", "full_angle_range", "project_arm2", "segment_configs", "solve"]
 
 #: The frame-2 box is imposed this far inside its faces, so round-off never leaves it [m].
 _BOX_MARGIN = 1e-9
@@ -75,7 +75,7 @@ class JointSpaceProblem:
         self.box_lo = p.bounds[:3, 0] + _BOX_MARGIN
         self.box_hi = p.bounds[:3, 1] - _BOX_MARGIN
         # The orientation bounds (Eq. 2's alpha, beta, gamma) that restrict anything: constrained too.
-        self.angle_rows = np.flatnonzero(~_full_angle_range(p.bounds[3:]))
+        self.angle_rows = np.flatnonzero(~full_angle_range(p.bounds[3:]))
         self.angle_lo = p.bounds[3:, 0] + _BOX_MARGIN
         self.angle_hi = p.bounds[3:, 1] - _BOX_MARGIN
         self.level = p.clearance_threshold + margin
@@ -244,7 +244,7 @@ class JointSpaceProblem:
         return self._evaluate(x)[1]
 
 
-def _full_angle_range(bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
+def full_angle_range(bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Whether each of the (alpha, beta, gamma) bounds (3, 2) spans its whole range (so it binds nothing)."""
     return (bounds[:, 1] - bounds[:, 0]) >= np.array([2 * np.pi, np.pi, 2 * np.pi]) - 1e-9
 
@@ -324,9 +324,7 @@ def project_arm2(ws: Workspace, q: NDArray[np.float64]) -> NDArray[np.float64] |
     """q with arm 2 re-solved by the analytic IK for arm 1's frame-2 pose (nearest solution), or None."""
     robot = ws.robot
     T2 = robot.arm1.fk(q[ARM1])
-    T32 = np.linalg.solve(T2, ws.problem.target)
-    T32[3] = (0.0, 0.0, 0.0, 1.0)
-    sols = robot.arm2.ik(T32)
+    sols = robot.arm2.ik(robot.arm2_target(T2, ws.problem.target))
     if len(sols) == 0:
         return None
     best = sols[np.argmin(np.abs(sols - q[ARM2]).sum(axis=1))]

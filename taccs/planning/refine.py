@@ -34,7 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2
-from taccs.planning.joint_space import JointSpaceProblem, segment_configs, solve
+from taccs.kinematics.pose import frame2_params
+from taccs.planning.joint_space import JointSpaceProblem, full_angle_range, segment_configs, solve
 from taccs.planning.objectives import f_b1, f_s
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
@@ -173,11 +174,9 @@ def check_target(ws: Workspace, q: NDArray[np.float64]) -> str:
         return f"FK of the target misses the task pose by {np.abs(T3 - p.target).max():.2e}"
     if np.any(T2[:3, 3] < p.bounds[:3, 0] - 1e-12) or np.any(T2[:3, 3] > p.bounds[:3, 1] + 1e-12):
         return "frame 2 is outside the bounds box"
-    from taccs.kinematics.pose import frame2_params
-
     x = frame2_params(T2)
     lo, hi = p.bounds[3:, 0], p.bounds[3:, 1]
-    full = (hi - lo) >= np.array([2 * np.pi, np.pi, 2 * np.pi]) - 1e-9
+    full = full_angle_range(p.bounds[3:])
     if np.any(~full & ((x[3:] < lo - 1e-12) | (x[3:] > hi + 1e-12))):
         return "the frame-2 orientation is outside the bounds"
     return ""
@@ -283,10 +282,8 @@ def branch_of(ws: Workspace, q: NDArray[np.float64]) -> tuple[int, int]:
     """The IK branch slots (arm 1, arm 2) that reproduce target q (12,) (the nearest solution of each arm)."""
     robot = ws.robot
     T2 = robot.arm1.fk(q[ARM1])
-    T32 = np.linalg.solve(T2, ws.problem.target)
-    T32[3] = (0.0, 0.0, 0.0, 1.0)
     slots = []
-    for arm, T in ((robot.arm1, T2), (robot.arm2, T32)):
+    for arm, T in ((robot.arm1, T2), (robot.arm2, robot.arm2_target(T2, ws.problem.target))):
         sol, valid = arm.ik_batch(T[None])
         err = np.where(
             valid[0], np.nansum(np.abs(sol[0] - q[ARM1 if arm is robot.arm1 else ARM2]), axis=1), np.inf

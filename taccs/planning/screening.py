@@ -98,10 +98,8 @@ def branch_table(ws: Workspace, poses: NDArray[np.float64]) -> BranchTable:
     """Both arms' IK for every pose (batched), restricted to the problem's joint ranges."""
     p = ws.problem
     T2 = frame2_pose(poses)
-    T32 = np.linalg.solve(T2, p.target)
-    T32[:, 3] = (0.0, 0.0, 0.0, 1.0)
     q1, ok1 = ws.robot.arm1.ik_batch(T2)
-    q2, ok2 = ws.robot.arm2.ik_batch(T32)
+    q2, ok2 = ws.robot.arm2.ik_batch(ws.robot.arm2_target(T2, p.target))
     with np.errstate(invalid="ignore"):
         ok1 = ok1 & np.all((q1 >= p.joint_lower[ARM1]) & (q1 <= p.joint_upper[ARM1]), axis=-1)
         ok2 = ok2 & np.all((q2 >= p.joint_lower[ARM2]) & (q2 <= p.joint_upper[ARM2]), axis=-1)
@@ -143,6 +141,20 @@ def combo_values(
     return np.where(valid, values, np.inf)
 
 
+def _motion_samples(q_start: NDArray[np.float64], q_targets: NDArray[np.float64], n: int) -> NDArray:
+    """Configurations at ``n`` samples per segment of each target's two-arm motion, the start left out (it is
+    shared by all), shape (K, 2 (n - 1), 12); the target is the last."""
+    sigma = np.linspace(0.0, 1.0, n)[1:]
+    (a0, a1), (b0, b1) = two_arm_segments(q_start, q_targets)
+    return np.concatenate(
+        [
+            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
+            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
+        ],
+        axis=1,
+    )
+
+
 def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
     """Whether the envelope DI >= DI_thred at ``n_samples`` path samples of both segments, per target (K,).
 
@@ -152,15 +164,7 @@ def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int)
     if k == 0:
         return np.zeros(0, dtype=bool)
     thr = ws.problem.clearance_threshold
-    sigma = np.linspace(0.0, 1.0, n_samples)[1:]  # sigma 0 of segment 1 is the start, shared by all
-    (a0, a1), (b0, b1) = two_arm_segments(ws.problem.q_start, q_targets)
-    configs = np.concatenate(
-        [
-            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
-            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
-        ],
-        axis=1,
-    )  # (K, 2 (n - 1), 12)
+    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
     cap = max(thr, 1e-6) * 1.0001
     # The targets first (most failures are there), then every other sample of the survivors in one call.
     ok = ws.clearance.distance_batch(configs[:, -1], cap=cap).distance >= thr
@@ -356,15 +360,7 @@ def best_clear_combos(
 def exact_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
     """Per target (K,), whether Coal's exact distance >= DI_thred at ``n_samples`` samples per segment."""
     thr = ws.problem.clearance_threshold
-    sigma = np.linspace(0.0, 1.0, n_samples)[1:]
-    (a0, a1), (b0, b1) = two_arm_segments(ws.problem.q_start, q_targets)
-    configs = np.concatenate(
-        [
-            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
-            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
-        ],
-        axis=1,
-    )
+    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
     k, m = configs.shape[:2]
     d = ws.reference.distance_batch(configs.reshape(k * m, -1)).distance.reshape(k, m)
     return d.min(axis=1) >= thr
