@@ -1,15 +1,12 @@
-"""Tables of Section 5: Table 3 (convergence time), Table 4 (optimal results), and their statistics.
+"""Tables of Section 5: Table 3 (convergence time) and Table 4 (optimal results), as rows, Markdown and CSV.
 
-This module only formats; it runs nothing (the figures are :mod:`taccs.results.figures`). The scripts
-``scripts/reproduce_tables.py``,
-``scripts/feasible_space.py`` and ``scripts/bench_plan.py`` feed it :class:`RunRecord` s (one per planner run)
-built from :class:`taccs.planning.result.Plan` objects by :func:`record_from_plan`, or any object with the
-same
-attributes (the tests use synthetic ones).
+This module only formats; it runs nothing. The scripts ``scripts/reproduce_tables.py``,
+``scripts/feasible_space.py`` and ``scripts/bench_plan.py`` feed it :class:`RunRecord` s (one per planner
+run, :mod:`taccs.results.records`) built from :class:`taccs.planning.result.Plan` objects by
+:func:`record_from_plan`, or any object with the same attributes (the tests use synthetic ones).
 
-Statistics follow the paper's definitions (Section 5, Table 3): ``sigma`` is the *population* standard
-deviation (divide by n, not n - 1), ``c_v = sigma / mu x 100 %``, and a method's reduction over another is
-``(mu_s - mu_b) / mu_s x 100 %``.
+The statistics are :mod:`taccs.results.stats`' (the paper's definitions), the paper's own numbers
+:mod:`taccs.results.paper_tables`'; both are re-exported here. The figures are :mod:`taccs.results.figures`.
 """
 
 from __future__ import annotations
@@ -17,12 +14,20 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+
+from taccs.results.paper_tables import (
+    PAPER_BOUNDS,
+    PAPER_TABLE3,
+    PAPER_TABLE4,
+    TABLE4_CONSTRAINT_TEXT,
+    TABLE4_PARAMETERS,
+)
+from taccs.results.records import RunRecord, record_from_plan
+from taccs.results.stats import Stats, gap_to_best, population_stats, reduction
 
 __all__ = [
     "METHODS",
@@ -48,68 +53,6 @@ __all__ = [
 #: Planner methods, in the order the tables list them.
 METHODS = ("single", "bilayer")
 _METHOD_LABEL = {"single": "Single", "bilayer": "Bi-layer", "direct": "Direct"}
-
-#: Table 3 of the paper: case -> method -> (mu [s], sigma [s], c_v [%]) of the convergence time over 30 runs.
-PAPER_TABLE3: dict[str, dict[str, tuple[float, float, float]]] = {
-    "case1": {"single": (145.54, 51.67, 35.51), "bilayer": (40.12, 10.58, 26.39)},
-    "case2": {"single": (52.48, 18.66, 35.55), "bilayer": (19.08, 3.26, 17.10)},
-}
-
-#: Table 4's parameter rows, in order, with their units as the paper prints them.
-TABLE4_PARAMETERS: tuple[tuple[str, str], ...] = (
-    ("dx", "mm"),
-    ("dy", "mm"),
-    ("dz", "mm"),
-    ("alpha", "deg"),
-    ("beta", "deg"),
-    ("gamma", "deg"),
-    ("V_max", "deg/s"),
-    ("A_max", "deg/s^2"),
-    ("T", "s"),
-    ("Path", "rad"),
-    ("F", "-"),
-)
-
-#: Table 4 of the paper: case -> method -> parameter -> value (units of :data:`TABLE4_PARAMETERS`;
-#: Path is printed as "deg" in the paper but is in rad, docs/decisions.md, Energy term).
-PAPER_TABLE4: dict[str, dict[str, dict[str, float]]] = {
-    case: {
-        method: dict(zip((name for name, _ in TABLE4_PARAMETERS), values, strict=True))
-        for method, values in by_method.items()
-    }
-    for case, by_method in {
-        "case1": {
-            "bilayer": (2016.08, 604.94, 2148.84, 92.66, 76.65, 86.73, 77.71, 103.80, 4.67, 9.82, 14.49),
-            "single": (1628.35, 675.01, 1797.81, -24.45, 64.71, 2.64, 64.51, 95.67, 4.98, 9.06, 14.04),
-        },
-        "case2": {
-            "bilayer": (1871.38, 1102.91, 1394.95, 22.37, 72.61, 17.02, 95.97, 136.82, 4.21, 11.37, 15.58),
-            "single": (1652.65, 1246.74, 1521.54, -77.82, 25.74, -72.95, 96.94, 138.06, 4.37, 11.42, 15.79),
-        },
-    }.items()
-}
-
-#: Table 4's "Constraints" column for the frame-2 variables: case -> variable -> [min, max] (mm / deg).
-PAPER_BOUNDS: dict[str, dict[str, tuple[float, float]]] = {
-    "case1": {
-        "dx": (1500.0, 3000.0),
-        "dy": (-1000.0, 1000.0),
-        "dz": (820.0, 2200.0),
-        "alpha": (-180.0, 180.0),
-        "beta": (-90.0, 90.0),
-        "gamma": (-180.0, 180.0),
-    },
-    "case2": {
-        "dx": (1500.0, 2800.0),
-        "dy": (-200.0, 1800.0),
-        "dz": (800.0, 1880.0),
-        "alpha": (-180.0, 180.0),
-        "beta": (-90.0, 90.0),
-        "gamma": (-180.0, 180.0),
-    },
-}
-
-_TABLE4_CONSTRAINT_TEXT = {"V_max": "<= 120", "A_max": "<= 200", "T": "<= 20", "Path": "-", "F": "-"}
 
 #: Columns of :func:`table3_rows`.
 TABLE3_COLUMNS = (
@@ -145,139 +88,6 @@ TABLE4_COLUMNS = (
 )
 
 
-# ----------------------------------------------------------------------------------------------------------
-# Records and statistics
-# ----------------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class RunRecord:
-    """The numbers one planner run contributes to Tables 3 and 4.
-
-    Attributes:
-        case: case name (``"case1"``).
-        method: ``"bilayer"`` or ``"single"``.
-        seed: the run's seed.
-        wall_time: convergence (wall) time [s].
-        iterations: PSO iterations summed over the layers.
-        F: T + Path (Table 4) [-].
-        T: T_A1 + T_A2 [s].
-        path: joint path length [rad].
-        v_max: largest joint speed [rad/s].
-        a_max: largest joint acceleration [rad/s^2].
-        frame2_pose: (dx, dy, dz, alpha, beta, gamma), shape (6,) [m, m, m, rad, rad, rad].
-        min_clearance: least robot-obstacle distance over the motion [m].
-        history: layer -> best objective value per iteration.
-    """
-
-    case: str
-    method: str
-    seed: int
-    wall_time: float
-    iterations: int
-    F: float
-    T: float
-    path: float
-    v_max: float
-    a_max: float
-    frame2_pose: NDArray[np.float64]
-    min_clearance: float = math.nan
-    history: Mapping[str, Sequence[float]] = field(default_factory=dict)
-
-    def table4_values(self) -> dict[str, float]:
-        """This run's Table 4 column, in the paper's units (:data:`TABLE4_PARAMETERS`)."""
-        p = np.asarray(self.frame2_pose, dtype=float)
-        return {
-            "dx": 1e3 * p[0],
-            "dy": 1e3 * p[1],
-            "dz": 1e3 * p[2],
-            "alpha": math.degrees(p[3]),
-            "beta": math.degrees(p[4]),
-            "gamma": math.degrees(p[5]),
-            "V_max": math.degrees(self.v_max),
-            "A_max": math.degrees(self.a_max),
-            "T": self.T,
-            "Path": self.path,
-            "F": self.F,
-        }
-
-    def to_dict(self) -> dict[str, Any]:
-        """Flat dict for a CSV row (frame-2 pose in the paper's mm / deg)."""
-        row: dict[str, Any] = {
-            "case": self.case,
-            "method": self.method,
-            "seed": self.seed,
-            "wall_time_s": self.wall_time,
-            "iterations": self.iterations,
-            "min_clearance_mm": 1e3 * self.min_clearance,
-        }
-        row.update(self.table4_values())
-        return row
-
-
-def record_from_plan(plan: Any, case: str, method: str, seed: int) -> RunRecord:
-    """A :class:`RunRecord` from a :class:`taccs.planning.api.Plan` (or any object with its attributes)."""
-    iterations = plan.iterations
-    n_iter = int(sum(iterations.values())) if isinstance(iterations, Mapping) else int(iterations)
-    return RunRecord(
-        case=case,
-        method=method,
-        seed=int(seed),
-        wall_time=float(plan.wall_time),
-        iterations=n_iter,
-        F=float(plan.F),
-        T=float(plan.T),
-        path=float(plan.path_length),
-        v_max=float(plan.v_max),
-        a_max=float(plan.a_max),
-        frame2_pose=np.asarray(plan.frame2_pose, dtype=float),
-        min_clearance=float(getattr(plan, "min_clearance", math.nan)),
-        history={k: list(v) for k, v in dict(getattr(plan, "history", {}) or {}).items()},
-    )
-
-
-@dataclass(frozen=True)
-class Stats:
-    """Mean, population standard deviation and coefficient of variation (Section 5, Table 3).
-
-    Attributes:
-        n: number of values.
-        mean: mu.
-        std: sigma = sqrt(sum (t_i - mu)^2 / n) (population, as the paper defines it).
-        cv: c_v = sigma / mu x 100 [%] (NaN if mu = 0).
-    """
-
-    n: int
-    mean: float
-    std: float
-    cv: float
-
-
-def population_stats(values: ArrayLike) -> Stats:
-    """mu, sigma (population, ddof = 0) and c_v [%] of a 1-D sample, as Table 3 defines them.
-
-    Raises:
-        ValueError: empty or non-finite input.
-    """
-    x = np.asarray(values, dtype=float).ravel()
-    if x.size == 0:
-        raise ValueError("population_stats: no values")
-    if not np.isfinite(x).all():
-        raise ValueError(f"population_stats: non-finite values {x[~np.isfinite(x)].tolist()}")
-    mu = float(x.mean())
-    sigma = float(np.sqrt(np.mean((x - mu) ** 2)))
-    cv = 100.0 * sigma / mu if mu != 0.0 else math.nan
-    return Stats(n=int(x.size), mean=mu, std=sigma, cv=cv)
-
-
-def reduction(reference: float, other: float) -> float:
-    """(reference - other) / reference x 100 [%], e.g. Table 3's (mu_s - mu_b) / mu_s; NaN at reference 0."""
-    return 100.0 * (reference - other) / reference if reference != 0.0 else math.nan
-
-
-def gap_to_best(value: float, best: float) -> float:
-    """(value - best) / |best| x 100 [%]: how far a method's F is above the best-known F."""
-    return 100.0 * (value - best) / abs(best) if best != 0.0 else math.nan
-
-
 def _group(records: Iterable[RunRecord]) -> dict[str, dict[str, list[RunRecord]]]:
     out: dict[str, dict[str, list[RunRecord]]] = {}
     for r in records:
@@ -290,9 +100,6 @@ def _ordered_methods(methods: Iterable[str]) -> list[str]:
     return [m for m in METHODS if m in methods] + sorted(m for m in methods if m not in METHODS)
 
 
-# ----------------------------------------------------------------------------------------------------------
-# Tables
-# ----------------------------------------------------------------------------------------------------------
 def table3_rows(
     records: Iterable[RunRecord], failed: Mapping[tuple[str, str], int] | None = None
 ) -> list[dict[str, Any]]:
@@ -362,7 +169,7 @@ def _constraint_text(
     if parameter in source.get(case, {}):
         lo, hi = source[case][parameter]
         return f"[{lo:g}, {hi:g}]"
-    return _TABLE4_CONSTRAINT_TEXT.get(parameter, "-")
+    return TABLE4_CONSTRAINT_TEXT.get(parameter, "-")
 
 
 def _difference1(single: float, bilayer: float) -> float:
@@ -467,8 +274,3 @@ def write_markdown(
         text += "\n" + notes.rstrip() + "\n"
     path.write_text(text)
     return path
-
-
-# ----------------------------------------------------------------------------------------------------------
-# Figures (matplotlib, Agg)
-# ----------------------------------------------------------------------------------------------------------
