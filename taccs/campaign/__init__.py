@@ -11,7 +11,8 @@ Command line (registered by ``taccs.cli``)::
     taccs campaign SPEC [--workers N] [--scheduler tcp://host:port | --dask] [--out DIR]
                         [--best-known FILE] [--retry-failed] [--no-progress]
 
-Modules: :mod:`~taccs.campaign.spec` (the YAML spec and its override keys), :mod:`~taccs.campaign.store`
+Modules: :mod:`~taccs.campaign.spec` (the YAML spec), :mod:`~taccs.campaign.overrides` (its override keys),
+:mod:`~taccs.campaign.errors` (``CampaignSpecError``), :mod:`~taccs.campaign.store`
 (the results folder, atomic writes, run hashes), :mod:`~taccs.campaign.worker` (one run, in a worker),
 :mod:`~taccs.campaign.backends` (process pool, Dask), :mod:`~taccs.campaign.runner` (the campaign and its
 records), :mod:`~taccs.campaign.summary` (the per-group table).

@@ -43,16 +43,9 @@ class _Context:
 
 def _check_limit(ctx: _Context, value: float, key: str, field: str, scale: float, unit: str) -> None:
     """Refuse ``value`` (SI) outside ``INPUT_LIMITS[key]``; the message is in the file's units (``scale``)."""
-    lim = INPUT_LIMITS[key]
-    low_ok = value >= lim.lower if lim.lower_inclusive else value > lim.lower
-    if not (low_ok and value <= lim.upper):
-        bracket = "[" if lim.lower_inclusive else "("
-        unit_txt = f" {unit}" if unit else ""
-        ctx.fail(
-            f"must lie in {bracket}{lim.lower / scale:g}, {lim.upper / scale:g}]{unit_txt}, got "
-            f"{value / scale:g}{unit_txt} (bounded because {lim.why})",
-            field=field,
-        )
+    message = INPUT_LIMITS[key].refusal(value, scale, unit)
+    if message is not None:
+        ctx.fail(message, field=field)
 
 
 def _check_limits(ctx: _Context, values: np.ndarray, key: str, field: str, scale: float, unit: str) -> None:

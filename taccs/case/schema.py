@@ -51,6 +51,22 @@ class Limit:
     why: str
     lower_inclusive: bool = True
 
+    def refusal(self, value: float, scale: float, unit: str) -> str | None:
+        """Why ``value`` (SI) is refused, or ``None`` if it is in range.
+
+        Case files and campaign specs word the message alike, in the input's own units: ``scale`` SI per
+        unit (``1e-3`` for mm), ``unit`` its name (``""`` for a plain number).
+        """
+        low_ok = value >= self.lower if self.lower_inclusive else value > self.lower
+        if low_ok and value <= self.upper:
+            return None
+        bracket = "[" if self.lower_inclusive else "("
+        unit_txt = f" {unit}" if unit else ""
+        return (
+            f"must lie in {bracket}{self.lower / scale:g}, {self.upper / scale:g}]{unit_txt}, got "
+            f"{value / scale:g}{unit_txt} (bounded because {self.why})"
+        )
+
 
 #: Ranges of the settings that drive memory or time, or that no real case can need (SI units). A value
 #: outside is refused with the bound and the reason (docs/decisions.md, Input bounds).
