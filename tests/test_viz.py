@@ -188,10 +188,10 @@ def test_plan_of_another_case_is_refused(tmp_path):
 
 
 def test_no_meshcat_server_at_zmq_url(monkeypatch, plan_file):
-    from taccs.viz import scene
+    from taccs.viz import viewer
     from taccs.viz.playback import replay
 
-    monkeypatch.setattr(scene, "ZMQ_PROBE_TIMEOUT_S", 0.3)
+    monkeypatch.setattr(viewer, "ZMQ_PROBE_TIMEOUT_S", 0.3)
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -323,7 +323,7 @@ def test_live_server_replay_and_cleanup(plan_file):
         scene_html = viewer.vis.static_html()  # the server's own scene dump
         assert "MeshCat.Viewer" in scene_html and len(scene_html) > 500_000
         # The zmq URL of this server answers the probe.
-        from taccs.viz.scene import _probe
+        from taccs.viz.viewer import _probe
 
         _probe(viewer.vis.window.zmq_url)
     assert proc.poll() is not None  # the server process is gone
