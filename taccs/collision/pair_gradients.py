@@ -132,7 +132,7 @@ class PairDistances:
         qp = np.zeros(self._model.nq)
         results = self._gdata.distanceResults
         pairs = self._geom.collisionPairs
-        hit_r, hit_t, hit_c, xs, normals = [], [], [], [], []
+        hit_r, hit_t, hit_c, xs, ys, normals = [], [], [], [], [], []
         for r, t in enumerate(rows):
             qp[self._q_index] = q[t]
             pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qp)
@@ -146,19 +146,21 @@ class PairDistances:
                 x, y = res.getNearestPoint1(), res.getNearestPoint2()
                 if pairs[k].first >= pairs[k].second:
                     x, y = y, x
-                diff = np.subtract(x, y)
-                norm = float(np.sqrt(diff @ diff))
-                # Apart: d grows along x - y. Overlapping: Coal's normal points from the robot part to the
-                # obstacle, so the penetration shrinks when the part moves against it.
-                normal = diff / norm if res.min_distance > 0.0 and norm > 1e-12 else -np.asarray(res.normal)
                 hit_r.append(r)
                 hit_t.append(t)
                 hit_c.append(c)
                 xs.append(x)
-                normals.append(normal)
+                ys.append(y)
+                normals.append(res.normal)
         if gradient and hit_c:
             hr, ht, hc = np.array(hit_r), np.array(hit_t), np.array(hit_c)
-            x, n_ = np.array(xs), np.array(normals)
+            x = np.array(xs)
+            diff = x - np.array(ys)
+            norm = np.sqrt(np.einsum("ka,ka->k", diff, diff))
+            # Apart: d grows along x - y. Overlapping: Coal's normal points from the robot part to the
+            # obstacle, so the penetration shrinks when the part moves against it.
+            apart = (d[ht, hc] > 0.0) & (norm > 1e-12)
+            n_ = np.where(apart[:, None], diff / np.where(apart, norm, 1.0)[:, None], -np.array(normals))
             # n . (w_j x x + v_j) = (x x n) . w_j + n . v_j for every joint j, masked to the moving ones.
             grad = np.einsum("ka,kja->kj", np.cross(x, n_), w[hr]) + np.einsum("ka,kja->kj", n_, v[hr])
             moving = np.arange(N_JOINTS)[None, :] < self._moving[hc][:, None]

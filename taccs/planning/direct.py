@@ -90,9 +90,12 @@ def certified_best(
     obj, margin = config.objective, config.search.margin
     level = ws.problem.clearance_threshold + 0.5 * margin
     queue: list[tuple[float, int, str, Refined, Start]] = []
+    best_free = np.inf
     for k, start in enumerate(starts):
         r = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, clearance=False)
         heapq.heappush(queue, (r.value, 2 * k, "free", r, start))
+        if r.ok:
+            best_free = min(best_free, r.value)
         heapq.heappush(
             queue, (start.value, 2 * k + 1, "start", evaluate_target(ws, start.q, obj, kind), start)
         )
@@ -138,7 +141,19 @@ def certified_best(
         seen.append(r.q)
         cert, r = _certify_or_repair(ws, config, r, kind)
         if cert.ok:
-            if n_constrained and config.search.hops:
+            # Hops explore the boundary of the feasible set; when the clearance costs nothing (the certified
+            # value is the lowest kinematic optimum found) they cannot lead lower.
+            active = r.value > best_free + 1e-9 * abs(best_free)
+            logger.debug(
+                "certified %.6f from start %d of %d (branch %s, screen value %.6f, %s)",
+                r.value,
+                next(i for i, s in enumerate(starts) if s is start),
+                len(starts),
+                start.branch,
+                start.value,
+                what,
+            )
+            if n_constrained and config.search.hops and active:
                 return _hop(ws, config, r, cert, kind, rng)
             return r, cert
     return None
@@ -162,7 +177,7 @@ def _hop(
     p = ws.problem
     span = p.bounds[:, 1] - p.bounds[:, 0]
     scale = np.concatenate([_HOP_POSITION * span[:3], np.full(3, _HOP_ANGLE)])
-    for _ in range(config.search.hops):
+    for hop in range(config.search.hops):
         pose = frame2_params(ws.robot.fk(best.q)[0]) + rng.normal(0.0, 1.0, 6) * scale
         table = branch_table(ws, np.clip(pose, p.bounds[:, 0], p.bounds[:, 1])[None])
         i, j = np.nonzero(table.ok1[0][:, None] & table.ok2[0][None, :])
@@ -178,6 +193,7 @@ def _hop(
             continue
         c, r = _certify_or_repair(ws, config, r, kind)
         if c.ok and r.value < best.value:
+            logger.debug("hop %d: %.6f -> %.6f", hop, best.value, r.value)
             best, cert = r, c
     return best, cert
 

@@ -19,6 +19,7 @@ from scipy.optimize import minimize
 
 from taccs.description.joints import ARM1, ARM2, ARMS, N_JOINTS
 from taccs.kinematics.robot import FRAME1, FRAME2, FRAME3
+from taccs.kinematics.screws import skew
 from taccs.planning.objectives import f_s
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, RefineSettings
@@ -59,7 +60,7 @@ class _Kinematics:
         J = np.asarray(self._data.J)[:, self._v_index]  # (6, 12): [v; w] in the world
         R1, p1 = T1.rotation, T1.translation
         w = J[3:].T @ R1  # R1^T w
-        v = (J[:3].T - np.cross(p1, J[3:].T)) @ R1  # R1^T (v - p1 x w)
+        v = (J[:3].T + J[3:].T @ skew(p1)) @ R1  # R1^T (v - p1 x w)
         return (T1.actInv(T2)).homogeneous, (T1.actInv(T3)).homogeneous, w, v
 
 
@@ -155,7 +156,8 @@ class JointSpaceProblem:
         pos_err = T3[:3, 3] - self.target[:3, 3]
         R_err = self.target[:3, :3].T @ T3[:3, :3]
         rot_err = pin.log3(R_err)
-        Jpos = (np.cross(w, T3[:3, 3]) + v).T  # (3, 12)
+        # Rows u (k, 3) give u x p = u @ [p]: np.cross costs ~50 us a call on arrays this small.
+        Jpos = (w @ skew(T3[:3, 3]) + v).T  # (3, 12): w x p + v
         Jrot = pin.Jlog3(R_err) @ T3[:3, :3].T @ w.T  # body angular velocity through Jlog3
         eq = np.concatenate([pos_err, rot_err])
         J_eq = np.zeros((6, _N_VAR))
@@ -164,7 +166,7 @@ class JointSpaceProblem:
         # Frame-2 box (only arm 1 moves frame 2).
         p2 = T2[:3, 3]
         J2 = np.zeros((3, _N_VAR))
-        J2[:, :6] = (np.cross(w[:6], p2) + v[:6]).T
+        J2[:, :6] = (w[:6] @ skew(p2) + v[:6]).T
         box = np.concatenate([p2 - self.box_lo, self.box_hi - p2])
         J_box = np.vstack([J2, -J2])
         if self.angle_rows.size:
@@ -252,7 +254,7 @@ def full_angle_range(bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
 def _zyx_angles(R: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     """Eq. 2's (alpha, beta, gamma) of R = Rz(alpha) Ry(beta) Rx(gamma), and their gradients (3, k) with
     respect to joints whose space axes are w (k, 3) (dR/dq_j = [w_j] R)."""
-    dR = np.cross(w[:, None, :], R.T[None, :, :]).transpose(0, 2, 1)  # (k, 3, 3): column i is w x R[:, i]
+    dR = skew(w) @ R  # (k, 3, 3): [w_j] R, column i is w_j x R[:, i]
     x, y = R[0, 0], R[1, 0]
     c2 = x * x + y * y
     c = np.sqrt(c2)
@@ -284,12 +286,15 @@ def _sample_configs(qs, q, rows, n_pairs):  # noqa: ANN001, ANN202
     keys: dict[tuple[int, float], int] = {}
     for seg, sigma, _ in rows:
         keys.setdefault((seg, sigma), len(keys))
+    seg = np.array([k[0] for k in keys])
+    sigma = np.array([k[1] for k in keys])[:, None]
     configs = np.empty((len(keys), N_JOINTS))
-    for (seg, sigma), c in keys.items():
-        configs[c] = segment_configs(qs, q, seg, np.array([sigma]))[0]
+    # Segment 0: arm 1 from its start to its target, arm 2 at its start; segment 1: arm 1 at its target.
+    configs[:, ARM1] = np.where(seg[:, None] == 0, qs[ARM1] + sigma * (q[ARM1] - qs[ARM1]), q[ARM1])
+    configs[:, ARM2] = np.where(seg[:, None] == 0, qs[ARM2], qs[ARM2] + sigma * (q[ARM2] - qs[ARM2]))
     select = np.zeros((len(keys), n_pairs), dtype=bool)
-    for seg, sigma, pair in rows:
-        select[keys[(seg, sigma)], pair] = True
+    for s_, sig, pair in rows:
+        select[keys[(s_, sig)], pair] = True
     return configs, select, keys
 
 

@@ -45,7 +45,9 @@ __all__ = [
 
 #: Branch slots of one arm's analytic IK.
 N_ARM_BRANCHES = 8
-#: A branch pair that has one start is screened this deep (poses in objective order) for a second one.
+#: The scan's batches grow to this many candidates (more would check far past the last start needed).
+_SCAN_BATCH = 1024
+#: A branch pair that has one start is screened this much deeper (poses in objective order) for more.
 _SECOND_START_DEPTH = 64
 
 
@@ -242,55 +244,73 @@ def screen_starts(
 def _starts_of(
     ws: Workspace, table: BranchTable, values: NDArray[np.float64], search: SearchSettings
 ) -> list[Start]:
-    order = np.argsort(values, axis=0, kind="stable")  # per branch pair, poses by value
-    count = np.isfinite(values).sum(axis=0)
-    best = np.where(count > 0, values[order[0], np.arange(values.shape[1])], np.inf)
-    pair_rank = [int(c) for c in np.argsort(best, kind="stable") if count[c] > 0]
+    """The starts: the best sampled-clear target of each of the ``search.starts`` branch pairs whose best
+    clear targets are lowest, and up to ``search.starts_per_branch - 1`` more of each from elsewhere in the
+    box, best first.
+
+    Every (pose, branch pair) candidate is checked in increasing objective order (in batches of growing
+    size), so the first clear target of a pair is its best, and the scan stops once ``search.starts`` pairs
+    have one: nothing checked is above the last of them, and a pair whose targets all collide costs nothing
+    more than its candidates below that value.
+    """
+    n_pairs = values.shape[1]
+    flat = values.ravel()
+    finite = np.flatnonzero(np.isfinite(flat))
+    order = finite[np.argsort(flat[finite], kind="stable")]  # (pose, pair) candidates by value
     span = np.maximum(ws.problem.bounds[:, 1] - ws.problem.bounds[:, 0], 1e-12)
-    found: dict[int, list[int]] = {}
-    position = dict.fromkeys(pair_rank, 0)
-    exhausted: set[int] = set()
-    width = 4
-    while True:
-        # The best-ranked pairs that may still give a start; each is checked until it has its starts (a
-        # pair that already has one is not searched to the end for a second).
-        live = [c for c in pair_rank if found.get(c) or c not in exhausted][: search.starts]
-        active = [
-            c
-            for c in live
-            if c not in exhausted
-            and len(found.get(c, [])) < search.starts_per_branch
-            and not (found.get(c) and position[c] >= _SECOND_START_DEPTH)
-        ]
-        if not active:
-            break
-        rows, cols = [], []
-        for c in active:
-            take = order[position[c] : min(position[c] + width, count[c]), c]
-            rows.extend(take.tolist())
-            cols.extend([c] * len(take))
-            position[c] += len(take)
-            if position[c] >= count[c]:
-                exhausted.add(c)
-        rows_a, cols_a = np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp)
+    found: dict[int, list[int]] = {}  # pair -> its starts' pose rows, in value order
+    checked: dict[int, int] = {}  # pair -> candidates checked since its first start
+
+    def check(rows: NDArray[np.intp], cols: NDArray[np.intp], *, new_pairs: bool) -> None:
         clear = sampled_clear(
-            ws,
-            table.targets(rows_a, cols_a // N_ARM_BRANCHES, cols_a % N_ARM_BRANCHES),
-            search.screen_samples,
+            ws, table.targets(rows, cols // N_ARM_BRANCHES, cols % N_ARM_BRANCHES), search.screen_samples
         )
-        for r, c, ok in zip(rows_a, cols_a, clear, strict=True):
-            kept = found.setdefault(int(c), [])
-            if not ok or len(kept) >= search.starts_per_branch:
+        for r, c, ok in zip(rows.tolist(), cols.tolist(), clear.tolist(), strict=True):
+            kept = found.get(c)
+            if kept is None and not (new_pairs and len(found) < search.starts):
                 continue
-            # A second start of the same branch pair must come from elsewhere in the box.
-            if not all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
+            if kept is not None:
+                checked[c] += 1
+            if not ok or (kept is not None and len(kept) >= search.starts_per_branch):
+                continue
+            # A further start of the same branch pair must come from elsewhere in the box.
+            if kept and not all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
                 continue
             # The envelope's DI may exceed the true distance by h/2: a start must be clear for Coal too, so
             # that the refinements start inside the feasible set.
-            q = table.targets(np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES]))
-            if search.exact_samples == 0 or exact_clear(ws, q, search.exact_samples)[0]:
-                kept.append(int(r))
-        width *= 2
+            if (
+                search.exact_samples
+                and not exact_clear(
+                    ws,
+                    table.targets(
+                        np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES])
+                    ),
+                    search.exact_samples,
+                )[0]
+            ):
+                continue
+            found.setdefault(c, []).append(r)
+            checked.setdefault(c, 0)
+
+    position, width = 0, 256
+    while position < order.size and len(found) < search.starts:
+        take = order[position : position + width]
+        position += take.size
+        width = min(2 * width, _SCAN_BATCH)
+        check(take // n_pairs, take % n_pairs, new_pairs=True)
+    # Further starts of the chosen pairs: their next candidates above the scanned ones, up to a depth.
+    rest_rows, rest_cols = [], []
+    for c, kept in found.items():
+        depth = _SECOND_START_DEPTH - checked[c]
+        if len(kept) >= search.starts_per_branch or depth <= 0:
+            continue
+        col = values[:, c]
+        rows = np.flatnonzero(np.isfinite(col) & (col > flat[order[position - 1]]))
+        rows = rows[np.argsort(col[rows], kind="stable")][:depth]
+        rest_rows.append(rows)
+        rest_cols.append(np.full(rows.size, c))
+    if rest_rows:
+        check(np.concatenate(rest_rows), np.concatenate(rest_cols).astype(np.intp), new_pairs=False)
     starts = [
         Start(
             q=table.targets(np.array([r]), np.array([c // N_ARM_BRANCHES]), np.array([c % N_ARM_BRANCHES]))[
@@ -304,13 +324,7 @@ def _starts_of(
         for r in kept
     ]
     starts.sort(key=lambda s: s.value)
-    keep: list[Start] = []
-    pairs_used: set[tuple[int, int]] = set()
-    for s in starts:
-        if s.branch in pairs_used or len(pairs_used) < search.starts:
-            pairs_used.add(s.branch)
-            keep.append(s)
-    return keep
+    return starts
 
 
 def best_clear_combos(

@@ -1,0 +1,75 @@
+"""The refinement's SLSQP problem: its constraint Jacobians against central finite differences.
+
+SLSQP trusts the analytic Jacobians; a wrong sign or frame in them would stall the refinement far from the
+optimum without any error. Oracle: central differences of the same functions (step 1e-3), on scene C (whose
+frame-2 yaw bounds add the orientation rows) with clearance rows at the pairs closest along the motion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from taccs.case import load_case
+from taccs.planning.joint_space import JointSpaceProblem, segment_configs
+from taccs.planning.workspace import Workspace
+
+#: Central differences with this step [rad or s] (Coal's distances carry up to ~1e-8 m of GJK noise, which
+#: a smaller step would amplify) ...
+STEP = 1e-3
+#: ... agree with the analytic Jacobian to this, per entry (rows are O(1) m or rad per rad, so a wrong sign,
+#: frame or column is off by O(0.1 .. 1); the tolerance covers GJK's noise and the step's truncation).
+JAC_ATOL = 1e-4
+JAC_RTOL = 1e-3
+
+
+@pytest.fixture(scope="module")
+def problem() -> JointSpaceProblem:
+    case = load_case("sceneC_under_shelf")
+    ws = Workspace.build(
+        case.problem, case.robot, clearance=case.clearance_model, reference=case.reference_model
+    )
+    prob = JointSpaceProblem(ws, case.planner_config.objective, "eq8", margin=0.001)
+    assert prob.angle_rows.size > 0, "scene C must exercise the frame-2 orientation rows"
+    return prob
+
+
+def _numeric(fun, x: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    cols = []
+    for i in range(x.size):
+        e = np.zeros_like(x)
+        e[i] = STEP
+        cols.append((fun(x + e) - fun(x - e)) / (2 * STEP))
+    return np.stack(cols, axis=1)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProblem, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    p = problem.ws.problem
+    q = rng.uniform(np.maximum(p.joint_lower, -2.5), np.minimum(p.joint_upper, 2.5))
+    # Clearance rows at a few (segment, sigma) samples for the pairs nearest there.
+    rows = []
+    for seg, sigma in ((0, 0.5), (1, 0.25), (1, 1.0)):
+        d = problem.ws.pairs.all_distances(segment_configs(p.q_start, q, seg, np.array([sigma])))[0]
+        rows += [(seg, sigma, int(c)) for c in np.argsort(d)[:2] if np.isfinite(d[c]) and d[c] > 1e-2]
+    problem.rows = rows
+    # Times and slacks off their tight values (q itself stays where the rows were chosen: apart shapes).
+    x = problem.pack(q)
+    x[q.size :] += rng.uniform(0.0, 0.1, x.size - q.size)
+
+    def eq(y: np.ndarray) -> np.ndarray:
+        problem._cache_x = None
+        return problem.eq(y)
+
+    def ineq(y: np.ndarray) -> np.ndarray:
+        problem._cache_x = None
+        return problem.ineq(y)
+
+    problem._cache_x = None
+    np.testing.assert_allclose(problem.eq_jac(x), _numeric(eq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
+    problem._cache_x = None
+    np.testing.assert_allclose(problem.ineq_jac(x), _numeric(ineq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
