@@ -205,6 +205,7 @@ def _certify_or_repair(ws: Workspace, config: PlannerConfig, r: Refined, kind: s
     for _ in range(_RECERTIFY_ROUNDS):
         if cert.ok or cert.constraint != "clearance":
             break
+        logger.debug("%.6f not certified (%s): repaired", r.value, cert.reason)
         # Impose the sample where the certificate failed (and its neighbours), for the pairs near it.
         rows |= close_rows_at(ws, r.q, cert.failed_segment, float(cert.failed_sigma), config.refine)
         r2 = refine_target(

@@ -28,7 +28,7 @@ The result is a candidate, not a plan: the caller certifies it.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,9 +103,14 @@ def objective_value(
 
 
 def _close_rows(
-    ws: Workspace, q: NDArray[np.float64], n_samples: int, reach: float
+    ws: Workspace,
+    q: NDArray[np.float64],
+    n_samples: int,
+    reach: float,
+    also: frozenset[tuple[int, float]] = frozenset(),
 ) -> tuple[set[tuple[int, float, int]], float]:
-    """(segment, sigma, pair) rows whose exact distance is below DI_thred + reach, and the least distance."""
+    """(segment, sigma, pair) rows whose exact distance is below DI_thred + reach, and the least distance, at
+    ``n_samples`` even samples per segment and the (segment, sigma) samples ``also``."""
     qs = ws.problem.q_start
     sigma = np.linspace(0.0, 1.0, n_samples)
     rows: set[tuple[int, float, int]] = set()
@@ -113,7 +118,8 @@ def _close_rows(
     level = ws.problem.clearance_threshold + reach
     half_h = 0.5 * ws.problem.slice_spacing
     for seg in (0, 1):
-        sig = sigma[1:] if seg == 0 else sigma  # sigma 0 of segment 0 is the start: it cannot be changed
+        sig = np.union1d(sigma, [t for s_, t in also if s_ == seg])
+        sig = sig[1:] if seg == 0 else sig  # sigma 0 of segment 0 is the start: it cannot be changed
         configs = segment_configs(qs, q, seg, sig)
         # The envelope bounds every true distance from below by DI - h/2: far configurations need no Coal.
         di = ws.clearance.distance_batch(configs, cap=level + half_h).distance
@@ -137,9 +143,10 @@ def _close_rows(
             if 0 < i < len(sig) - 1 and np.isfinite(d[i - 1, c]) and np.isfinite(d[i + 1, c]):
                 a, b, e = d[i - 1, c], d[i, c], d[i + 1, c]
                 curvature = a - 2.0 * b + e
-                if curvature > 0.0:
+                step = sig[i + 1] - sig[i]
+                if curvature > 0.0 and np.isclose(sig[i] - sig[i - 1], step):
                     shift = 0.5 * (a - e) / curvature  # in sample spacings, within [-0.5, 0.5]
-                    rows.add((seg, round(float(sig[i] + shift * (sig[1] - sig[0])), 6), int(c)))
+                    rows.add((seg, round(float(sig[i] + shift * step), 6), int(c)))
     return rows, least
 
 
@@ -212,7 +219,7 @@ def refine_target(
 
     Returns:
         :class:`Refined`: with the clearance constraints, the best point whose motion kept the clearance at
-        the fine samples (the start itself if no solve did); ``ok`` reports the kinematic constraints.
+        the fine samples (``ok`` False if none did); ``ok`` reports the kinematic constraints too.
     """
     if kind not in OBJECTIVES:
         raise ValueError(f"kind must be one of {OBJECTIVES}, got {kind!r}")
@@ -229,7 +236,10 @@ def refine_target(
     # only if it keeps (or, from an infeasible start, improves) the exact clearance at the fine samples and
     # does not raise the objective; otherwise the trust region shrinks. SLSQP alone would jump across
     # obstacles that no row yet describes, since the problem is nearly linear.
-    rows, least = _close_rows(ws, q0, fine, settings.activation)
+    # The extra rows' samples count for the clearance of every step (else a start that is clear at the even
+    # samples but not there would be "clear" already, and a repair would never move).
+    also = frozenset((seg, sigma) for seg, sigma, _ in extra_rows or ())
+    rows, least = _close_rows(ws, q0, fine, settings.activation, also)
     rows |= extra_rows or set()
     if hint is not None:
         rows |= _close_rows(ws, hint, fine, settings.activation)[0]
@@ -242,7 +252,7 @@ def refine_target(
         if q_new is None:
             radius *= 0.5
             continue
-        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation)
+        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation, also)
         rows |= new_rows
         new_value = evaluate_target(ws, q_new, objective, kind).value
         feasible_step = new_least >= level and new_value <= value + 1e-12
@@ -263,7 +273,10 @@ def refine_target(
             if radius < _MIN_RADIUS or (least >= level and rejected >= _MAX_REJECTED):
                 break
     if least < level:
-        q = q0  # never got clear: the start itself (the caller's certificate decides about it)
+        # Never got clear (from a colliding start, e.g. a blocked kinematic optimum): no result. Returning
+        # the start would put a colliding target at the head of the caller's queue.
+        r = evaluate_target(ws, q0, objective, kind)
+        return replace(r, ok=False, message=f"the motion never kept the clearance (least {least:.4g} m)")
     return evaluate_target(ws, q, objective, kind)
 
 
