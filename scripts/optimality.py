@@ -3,7 +3,9 @@
 For each case and method, ``--seeds`` seeded runs; prints per case and method the median and worst F (Table
 4's T + Path) beside the best-known F of ``--best-known`` (docs/results/best_known.json, from an independent
 search: ``scripts/best_known.py``), their gaps in %, the bi-layer's layer-1 objective (Eq. 11) beside its
-best-known value under the motion constraints, the median wall time and the failures. Writes ``runs.csv``,
+best-known value under the motion constraints, the median wall time and the failures. A run below the best
+known (every plan passed finalize's certificate and Coal's dense re-check) moves the bar: the worst gaps are
+also printed against the lowest value seen, reference or run ("lowest"). Writes ``runs.csv``,
 ``summary.json`` (with seeds, settings and versions) and ``gaps.png`` (gap per run) to ``--out``.
 
 Example::
@@ -22,6 +24,8 @@ import sys
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 _REPO = Path(__file__).resolve().parents[1]
 _DEFAULT_CASES = [
@@ -108,10 +112,21 @@ def main(argv: list[str] | None = None) -> int:
         w.writerows(rows)
 
     summary = []
+    # A run below the independent best known (verified by finalize: certificate and Coal's dense re-check)
+    # moves the bar: gaps are also given against the lowest value seen, reference or run.
+    lowest = {}
+    for r in rows:
+        if r["ok"]:
+            ref = best.get(r["case"], {})
+            lo = lowest.setdefault(r["case"], {"F": ref.get("F", np.inf), "fb1": ref.get("fb1", np.inf)})
+            lo["F"] = min(lo["F"], r["F"])
+            if r["method"] == "bilayer" and r["fb1"] == r["fb1"]:
+                lo["fb1"] = min(lo["fb1"], r["fb1"])
     print(
         f"\n{'case':24s} {'method':8s} {'best F':>9s} {'med F':>9s} {'worst F':>9s} {'med %':>7s} "
-        f"{'worst %':>8s} "
-        f"{'f_b1 best':>9s} {'med f_b1':>9s} {'worst %':>8s} {'wall/s':>7s} {'fail':>4s}"
+        f"{'worst %':>8s} {'lowest':>9s} {'worst %':>8s} "
+        f"{'f_b1 best':>9s} {'med f_b1':>9s} {'worst %':>8s} {'lowest':>9s} {'worst %':>8s} "
+        f"{'wall/s':>7s} {'fail':>4s}"
     )
     for spec in dict.fromkeys((r["case"], r["method"]) for r in rows):
         runs = [r for r in rows if (r["case"], r["method"]) == spec and r["ok"]]
@@ -134,20 +149,27 @@ def main(argv: list[str] | None = None) -> int:
         }
         best_f = ref.get("F", float("nan"))
         line = f"{spec[0]:24s} {spec[1]:8s} {best_f:9.4f} {item['F_median']:9.4f} {item['F_worst']:9.4f}"
+        lo = lowest[spec[0]]
+        item["F_lowest_seen"] = lo["F"]
+        item["F_gap_worst_vs_lowest_pct"] = _gap(item["F_worst"], lo["F"])
         if "F" in ref:
             item["F_gap_median_pct"] = _gap(item["F_median"], ref["F"])
             item["F_gap_worst_pct"] = _gap(item["F_worst"], ref["F"])
             line += f" {item['F_gap_median_pct']:7.3f} {item['F_gap_worst_pct']:8.3f}"
         else:
             line += f" {'':7s} {'':8s}"
+        line += f" {lo['F']:9.4f} {item['F_gap_worst_vs_lowest_pct']:8.3f}"
         if spec[1] == "bilayer" and fb1:
             item["fb1_median"], item["fb1_worst"] = statistics.median(fb1), max(fb1)
             item["fb1_best_known"] = ref.get("fb1")
             gap = _gap(item["fb1_worst"], ref["fb1"]) if ref.get("fb1") == ref.get("fb1") else float("nan")
             item["fb1_gap_worst_pct"] = gap
+            item["fb1_lowest_seen"] = lo["fb1"]
+            item["fb1_gap_worst_vs_lowest_pct"] = _gap(item["fb1_worst"], lo["fb1"])
             line += f" {ref.get('fb1', float('nan')):9.4f} {item['fb1_median']:9.4f} {gap:8.3f}"
+            line += f" {lo['fb1']:9.4f} {item['fb1_gap_worst_vs_lowest_pct']:8.3f}"
         else:
-            line += f" {'':9s} {'':9s} {'':8s}"
+            line += f" {'':9s} {'':9s} {'':8s} {'':9s} {'':8s}"
         line += f" {item['wall_median']:7.2f} {fails:4d}"
         print(line)
         summary.append(item)

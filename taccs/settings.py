@@ -134,8 +134,8 @@ class SearchSettings:
         samples: frame-2 poses of the first screen (a scrambled Sobol sequence over the bounds box, seeded).
         max_samples: the screen doubles its sample count up to this when it finds no candidate whose sampled
             motion is clear (narrow free approaches); beyond it the planner reports that no motion was found.
-        starts: local refinements run from the best screened candidates (distinct IK branch pairs first).
-        starts_per_branch: at most this many of them per IK branch pair.
+        starts: the IK branch pairs whose best screened candidates start the local refinements.
+        starts_per_branch: at most this many starts per IK branch pair (from different parts of the box).
         screen_samples: path samples per segment of the screen's sampled clearance (not a certificate).
         exact_samples: path samples per segment at which a start must also be clear for Coal's exact
             distances (the envelope's DI may exceed the true distance by h/2); 0: no such check (the
@@ -143,9 +143,13 @@ class SearchSettings:
         max_constrained: at most this many refinements with the clearance constraints per search (they cost
             about 0.1-1 s each; the kinematic ones a few ms).
         hops: perturbation restarts from the best certified target when its clearance constraints are active
-            (:func:`taccs.planning.direct.certified_best`); 0: none.
+            (:func:`taccs.planning.direct.certified_best`) stop after this many in a row found nothing
+            better (and after four times as many in all); 0: none.
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ).
+        pushes: at most this many kinematic optima whose motions collide by little (0.3 m beyond the
+            threshold at most) are also pushed out of the collision themselves, best first (an obstacle
+            across the optimal sweep often leaves the constrained optimum just beside the kinematic one).
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
             that the certificate between samples has room; a plan whose clearance constraint is active ends
             within about this much of the threshold.
@@ -153,13 +157,14 @@ class SearchSettings:
 
     samples: int = 4096
     max_samples: int = 65536
-    starts: int = 20
+    starts: int = 12
     starts_per_branch: int = 3
     screen_samples: int = 9
     exact_samples: int = 0
     max_constrained: int = 12
     hops: int = 6
     constrained_per_basin: int = 6
+    pushes: int = 6
     margin: float = 0.001
 
     def __post_init__(self) -> None:
@@ -175,6 +180,7 @@ class SearchSettings:
             _check("SearchSettings", name, getattr(self, name), 1, integer=True)
         _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
         _check("SearchSettings", "hops", self.hops, 0, integer=True)
+        _check("SearchSettings", "pushes", self.pushes, 0, integer=True)
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)
@@ -339,7 +345,7 @@ class PlannerConfig:
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish_search: SearchSettings = field(
-        default_factory=lambda: SearchSettings(max_constrained=3, constrained_per_basin=2, hops=2)
+        default_factory=lambda: SearchSettings(max_constrained=3, constrained_per_basin=2, hops=2, pushes=0)
     )
     polish: bool = True
     max_restarts: int = 5

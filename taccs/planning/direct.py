@@ -57,12 +57,13 @@ _RECERTIFY_ROUNDS = 3
 #: A kinematic optimum colliding by at most this much beyond the threshold is also pushed out of the
 #: collision directly [m] (deeper ones take many trust-region steps and rarely lead anywhere better).
 _PUSH_DEPTH = 0.3
-#: Trust-region steps of such a push at most, and pushes per search (the best blocked optima first).
+#: Trust-region steps of such a push at most (``SearchSettings.pushes`` says how many pushes).
 _PUSH_ROUNDS = 8
-_MAX_PUSHES = 6
 #: Perturbation of a hop: this fraction of the box for the frame-2 position, this many rad for its angles.
 _HOP_POSITION = 0.05
 _HOP_ANGLE = 0.15
+#: Hops stop after ``SearchSettings.hops`` in a row that did not improve, or after this many times that.
+_HOP_CAP = 4
 
 
 def certified_best(
@@ -118,7 +119,7 @@ def certified_best(
                 blocked[hit] = (blocked[hit][0], blocked[hit][1] + 1)
             elif (least := motion_clearance(ws, r.q, config.refine, margin)) < level:
                 blocked.append((r.q, 1))
-                if n_pushed < _MAX_PUSHES and least >= ws.problem.clearance_threshold - _PUSH_DEPTH:
+                if n_pushed < config.search.pushes and least >= ws.problem.clearance_threshold - _PUSH_DEPTH:
                     n_pushed += 1
                     # A shallow collision: the blocked optimum itself, pushed out of it. The constrained
                     # optimum is often just beside the kinematic one (an obstacle across its sweep).
@@ -172,12 +173,17 @@ def _hop(
     Where obstacles decide the optimum, the feasible set has many local minima along its boundary and the
     refinement ends in the one its start leads to. Each hop perturbs the incumbent's frame-2 pose (a few % of
     the box, 0.15 rad), takes the IK branch pair nearest the incumbent, refines with the clearance
-    constraints and keeps the result if it is lower and certified.
+    constraints and keeps the result if it is lower and certified. Hopping goes on while it finds better
+    targets: it stops after ``SearchSettings.hops`` hops in a row without one.
     """
     p = ws.problem
     span = p.bounds[:, 1] - p.bounds[:, 0]
     scale = np.concatenate([_HOP_POSITION * span[:3], np.full(3, _HOP_ANGLE)])
-    for hop in range(config.search.hops):
+    misses = 0
+    for hop in range(_HOP_CAP * config.search.hops):
+        if misses >= config.search.hops:
+            break
+        misses += 1
         pose = frame2_params(ws.robot.fk(best.q)[0]) + rng.normal(0.0, 1.0, 6) * scale
         table = branch_table(ws, np.clip(pose, p.bounds[:, 0], p.bounds[:, 1])[None])
         i, j = np.nonzero(table.ok1[0][:, None] & table.ok2[0][None, :])
@@ -195,6 +201,7 @@ def _hop(
         if c.ok and r.value < best.value:
             logger.debug("hop %d: %.6f -> %.6f", hop, best.value, r.value)
             best, cert = r, c
+            misses = 0
     return best, cert
 
 
