@@ -5,14 +5,17 @@ stays the fallback (numba missing or failing, or ``TACCS_KERNELS=numpy``) and th
 kernel with. numba caches the machine code (``cache=True``) next to the sources, or in its user-wide cache
 directory when that is read-only (``NUMBA_CACHE_DIR`` overrides both), so only the first use on a machine
 compiles. A compile takes seconds, more than a whole planning run, so it is not waited for: the first call
-with a cold cache starts it in a background thread and the reference serves the calls until it is ready; at
-exit the process waits for it, so that the cache is written once. With a warm cache the kernel loads at once
+with a cold cache starts it in the background and the reference serves the calls until it is ready; at exit
+the process waits for it, so that the cache is written once. With a warm cache the kernel loads at once
 (a few ms). ``TACCS_KERNELS=sync`` compiles synchronously (tests use :meth:`LazyKernel.wait`).
 
-Where the compile runs: in a thread of this process (the clearance kernel), or, for kernels given a
-:class:`CompileProcess`, in one child process that compiles a group of kernels into numba's cache, which this
-process then loads (milliseconds). numba's compiler is mostly Python and holds the GIL, so a compile thread
-slows the planning beside it by about the compile's length; a child process runs on another core.
+Where the compile runs: for kernels given a :class:`CompileProcess` (an explicit signature), in a child
+process that compiles a group of kernels into numba's cache, which this process then loads (milliseconds);
+otherwise in a thread of this process. numba's compiler is mostly Python and holds the GIL, so a compile
+thread slows the planning beside it by about the compile's length; a child process runs on another core. One
+child runs at a time, the most urgent group first (``priority``; the clearance kernel before the IK kernels):
+two at once would share the one free core of a two-core machine and both arrive late. At exit the process
+waits for the running child and compiles the queued groups, so that one run leaves a warm cache behind.
 
 A kernel is compiled for one signature: an explicit one given at construction (then further compiles are
 disabled, so a call with other argument types raises ``TypeError`` instead of stalling for the compiler),
@@ -77,58 +80,114 @@ class CompileProcess:
     Args:
         module: dotted name of the module defining the kernels.
         kernels: ``(function, signature)`` pairs, explicit signatures.
+        priority: queue order among groups waiting for a child (lower first).
     """
 
-    def __init__(self, module: str, kernels: Sequence[tuple[str, str]]) -> None:
+    def __init__(self, module: str, kernels: Sequence[tuple[str, str]], priority: int = 0) -> None:
         self.module = module
         self.kernels = tuple(kernels)
+        self.priority = priority
         self._proc: subprocess.Popen | None = None
+        self._queued = False
+        self._failed = False
         self._next_poll = 0.0
-        self._lock = threading.Lock()
 
     def start(self) -> bool:
-        """Start the child (once); whether one is or was running."""
-        with self._lock:
-            if self._proc is None:
-                env = dict(os.environ)
-                # the child must import the same source files (numba's cache is keyed on their paths)
-                env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
-                argv = [sys.executable, "-m", "taccs._jit", self.module]
-                for name, sig in self.kernels:
-                    argv += [name, sig]
-                try:
-                    self._proc = subprocess.Popen(
-                        argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                        stderr=subprocess.DEVNULL,
-                    )  # fmt: skip
-                except OSError:
-                    return False
-                atexit.register(self._proc.wait)
-            return True
+        """Queue the child (once) and start it if no other child runs; whether it is queued, running or done
+        (False: it could not be started)."""
+        with _QUEUE_LOCK:
+            if self._proc is None and not self._queued and not self._failed:
+                self._queued = True
+                _QUEUE.append(self)
+                _advance()
+            return not self._failed
+
+    def _spawn(self) -> bool:
+        env = dict(os.environ)
+        # the child must import the same source files (numba's cache is keyed on their paths)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+        argv = [sys.executable, "-m", "taccs._jit", self.module]
+        for name, sig in self.kernels:
+            argv += [name, sig]
+        try:
+            self._proc = subprocess.Popen(
+                argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+        except OSError:
+            self._failed = True
+            return False
+        return True
 
     def finished(self) -> bool:
-        """Whether the child has exited (looked at no more often than every 50 ms)."""
-        proc = self._proc
-        if proc is None:
-            return False
-        if proc.returncode is not None:
+        """Whether the child has exited (looked at no more often than every 50 ms); a queued child is started
+        here once the one before it has exited."""
+        if self._proc is not None and self._proc.returncode is not None:
             return True
         now = time.monotonic()
         if now < self._next_poll:
             return False
         self._next_poll = now + _POLL_INTERVAL
-        return proc.poll() is not None
+        with _QUEUE_LOCK:
+            _advance()
+            if self._failed:
+                return True  # never ran: the caller's fallback (a thread) takes over
+            return self._proc is not None and self._proc.poll() is not None
 
     def wait(self) -> None:
-        """Wait for the child, if one was started."""
-        if self._proc is not None:
-            self._proc.wait()
+        """Wait for the child (starting it after those queued before it), if it was queued."""
+        while True:
+            with _QUEUE_LOCK:
+                _advance()
+                proc, running = self._proc, _RUNNING[0]
+                if proc is not None or not self._queued:
+                    break
+            if running is not None and running._proc is not None:
+                running._proc.wait()
+        if proc is not None:
+            proc.wait()
+
+
+#: Groups waiting for their child, and the group whose child runs (or ran last); under _QUEUE_LOCK.
+_QUEUE: list[CompileProcess] = []
+_RUNNING: list[CompileProcess | None] = [None]
+_QUEUE_LOCK = threading.RLock()
+
+
+def _advance() -> None:
+    """Start the most urgent queued group if no child runs (with _QUEUE_LOCK held)."""
+    running = _RUNNING[0]
+    if running is not None and running._proc is not None and running._proc.poll() is None:
+        return
+    while _QUEUE:
+        nxt = min(_QUEUE, key=lambda g: g.priority)  # min keeps the earliest of equal priority
+        _QUEUE.remove(nxt)
+        nxt._queued = False
+        if nxt._spawn():
+            if _RUNNING[0] is None and running is None:
+                atexit.register(_drain)
+            _RUNNING[0] = nxt
+            return
+
+
+def _drain() -> None:
+    """At exit: wait for the running child, then run the queued ones, so that the cache is left warm."""
+    while True:
+        with _QUEUE_LOCK:
+            _advance()
+            running = _RUNNING[0]
+            proc = running._proc if running is not None else None
+        if proc is None or proc.poll() is not None:
+            with _QUEUE_LOCK:
+                if not _QUEUE:
+                    return
+            continue
+        proc.wait()
 
 
 def _compile_child(module: str, pairs: Sequence[str]) -> None:
     """The child's work: compile ``(function, signature)`` pairs of ``module`` (numba writes its cache)."""
     if hasattr(os, "nice"):
-        os.nice(10)  # background work: the parent's planning (and its own compile thread) come first
+        os.nice(10)  # background work: the parent's planning comes first on a machine loaded by other work
     mod = importlib.import_module(module)
     for name, spec in zip(pairs[::2], pairs[1::2], strict=True):
         getattr(mod, name).compile(_signature_of(spec))

@@ -177,3 +177,51 @@ def test_quartic_roots():
     got = K.quartic_roots(coef)
     err = np.abs(got[:, :, None] - roots[:, None, :]).min(axis=1).max(axis=1)
     assert np.percentile(err, 99) < 1e-9
+
+
+# ------------------------------------------------------------------- the compiled clearance kernel's plumbing
+def _case1_model():
+    from taccs.case import load_case
+
+    return load_case("case1").clearance_model
+
+
+def test_clearance_signature_matches_the_tables():
+    """The explicit signature the child process compiles is that of the model's real arguments."""
+    import numba
+
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    n = 3
+    out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+    args = (np.zeros((n, 12)), 1.0, *model._tables, *out, np.empty((n, 3)))
+    names = [name for name, _ in _kernel_choice.ARG_TYPES]
+    sig_types = numba.core.sigutils.normalize_signature(_kernel_choice.SIGNATURE)[0]
+    assert len(args) == len(sig_types)
+    for name, arg, expected in zip(names, args, sig_types, strict=True):
+        assert numba.typeof(arg) == expected, name
+
+
+def test_kernel_arriving_during_a_batch_changes_nothing(monkeypatch):
+    """On a cold cache the numpy pipeline serves chunk by chunk until the kernel is ready; a batch served
+    partly by each equals the reference."""
+    from taccs.collision import _kernel_choice, clearance
+
+    model = _case1_model()
+    compiled = _kernel_choice.wait_compiled()
+    assert compiled is not None
+    calls = []
+
+    def arrives_late():
+        calls.append(1)
+        return compiled if len(calls) > 2 else None
+
+    monkeypatch.setattr(_kernel_choice, "kernel", arrives_late)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-np.pi, np.pi, (3 * clearance._CHUNK + 7, 12))
+    mixed, ref = model.distance_batch(q), model.reference_batch(q)
+    assert len(calls) == 3
+    np.testing.assert_allclose(mixed.distance, ref.distance, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(mixed.capped, ref.capped)

@@ -209,3 +209,43 @@ def test_lazy_kernel_serves_none_when_disabled(monkeypatch):
     lazy = LazyKernel("taccs.kinematics._compiled_ik", "arm_pose", "test", "int64(float64)")
     assert lazy.get() is None
     assert lazy.wait() is None
+
+
+def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
+    """One child at a time; a queued group starts when the running one has exited, lower priority first."""
+    from taccs import _jit
+
+    class FakeProc:
+        def __init__(self):
+            self.returncode = None
+
+        def poll(self):
+            return self.returncode
+
+        def wait(self):
+            self.returncode = 0
+            return 0
+
+    started = []
+
+    def fake_spawn(self):
+        self._proc = FakeProc()
+        started.append(self.module)
+        return True
+
+    monkeypatch.setattr(_jit.CompileProcess, "_spawn", fake_spawn)
+    monkeypatch.setattr(_jit, "_QUEUE", [])
+    monkeypatch.setattr(_jit, "_RUNNING", [None])
+    monkeypatch.setattr(_jit.atexit, "register", lambda fn: None)
+    first = _jit.CompileProcess("first", (), priority=1)
+    late = _jit.CompileProcess("late", (), priority=1)
+    urgent = _jit.CompileProcess("urgent", (), priority=0)
+    assert first.start() and late.start() and urgent.start()
+    assert started == ["first"]
+    assert not urgent.finished()
+    first._proc.wait()
+    urgent._next_poll = 0.0
+    assert not urgent.finished()  # started now
+    assert started == ["first", "urgent"]
+    late.wait()
+    assert started == ["first", "urgent", "late"] and late.finished()

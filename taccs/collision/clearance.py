@@ -198,7 +198,8 @@ class ClearanceModel:
         # The same tables in the argument order of the compiled kernel (taccs.collision._compiled).
         order = np.argsort(env.face_part, kind="stable")
         self._tables = tuple(
-            np.ascontiguousarray(a)
+            # integer tables as intp: the kernel's explicit signature (taccs.collision._kernel_choice)
+            np.ascontiguousarray(a, dtype=np.intp if a.dtype.kind in "iu" else None)
             for a in (
                 *env.robot._poe_tables,
                 env.part_n_moving,
@@ -242,6 +243,9 @@ class ClearanceModel:
                 self.f_k,
             )
         )
+        # Start getting the compiled kernel now (a cache load, or on a cold cache a compile in a child
+        # process), so that it is ready as early as possible.
+        _kernel_choice.kernel()
 
     @classmethod
     def for_problem(cls, robot, problem) -> ClearanceModel:
@@ -289,21 +293,40 @@ class ClearanceModel:
         if cap is not None and not cap > 0:
             raise ValueError(f"cap must be > 0 (m) or None, got {cap!r}")
         cap = np.inf if cap is None else float(cap)
-        if _compiled:
-            n = q.shape[0]
-            out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
-            args = (np.ascontiguousarray(q), cap, *self._tables, *out, np.empty((n, 3)))
-            kernel = _kernel_choice.kernel(args)
+        if not _compiled:
+            return self._reference_chunks(q, cap)
+        # The compiled kernel if it is ready; else the numpy pipeline, chunk by chunk, until it is (on a
+        # cold cache it arrives during a large batch; both give the same results to round-off).
+        done = []
+        start = 0
+        while True:
+            kernel = _kernel_choice.kernel()
             if kernel is not None:
-                kernel(*args)
-                dist, lower, part, obst, xr, yo = args[-6:]
-                return ClearanceBatch(
-                    dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
-                )
+                done.append(self._compiled_batch(kernel, q[start:], cap))
+                break
+            done.append(_evaluate(self, q[start : start + _CHUNK], cap))
+            start += _CHUNK
+            if start >= len(q):
+                break
+        return done[0] if len(done) == 1 else self._concat(done)
+
+    def _compiled_batch(self, kernel, q: NDArray[np.float64], cap: float) -> ClearanceBatch:  # noqa: ANN001
+        n = q.shape[0]
+        out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+        yo = np.empty((n, 3))
+        kernel(np.ascontiguousarray(q), cap, *self._tables, *out, yo)
+        dist, lower, part, obst, xr = out
+        return ClearanceBatch(
+            dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
+        )
+
+    def _reference_chunks(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
         if len(q) <= _CHUNK:
             return _evaluate(self, q, cap)
         # Chunks keep the working arrays in cache; the results are the same.
-        parts = [_evaluate(self, q[i : i + _CHUNK], cap) for i in range(0, len(q), _CHUNK)]
+        return self._concat([_evaluate(self, q[i : i + _CHUNK], cap) for i in range(0, len(q), _CHUNK)])
+
+    def _concat(self, parts: list[ClearanceBatch]) -> ClearanceBatch:
         return ClearanceBatch(
             *(np.concatenate([getattr(b, f) for b in parts]) for f in _BATCH_ARRAYS),
             self.part_names,
