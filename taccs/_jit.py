@@ -269,11 +269,12 @@ class LazyKernel:
         thread.start()
         atexit.register(thread.join)
 
-    def get(self, args: tuple = ()) -> Callable | None:
+    def get(self, args: tuple = (), background: bool = True) -> Callable | None:
         """The compiled kernel, or ``None`` while it is not ready (or unavailable); never blocks on a compile.
 
         Args:
             args: arguments like those of the calls (only read when no explicit signature was given).
+            background: on a cold cache, start the compile (else only load a cached kernel).
         """
         ready = self._kernel
         if self._waiting_for_process:
@@ -299,6 +300,8 @@ class LazyKernel:
                     if cached:
                         self._compile(disp, sig)
                         return self._kernel
+            if not background:
+                return None
             # cold (or unknown, while another compile holds numba's lock): compile in the background
             if self.process is not None and self.process.start():
                 self._waiting_for_process = True

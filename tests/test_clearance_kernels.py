@@ -225,3 +225,25 @@ def test_kernel_arriving_during_a_batch_changes_nothing(monkeypatch):
     np.testing.assert_allclose(mixed.distance, ref.distance, rtol=0, atol=1e-12)
     np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(mixed.capped, ref.capped)
+
+
+def test_screen_kernel_with_numpy_for_the_rest_equals_the_reference(monkeypatch):
+    """While the full kernel compiles, the screen kernel decides the configurations in collision or beyond
+    the cap and the numpy pipeline the rest: the same results as the reference."""
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    screen = _kernel_choice._SCREEN.wait()
+    assert screen is not None
+    monkeypatch.setattr(_kernel_choice, "kernel", lambda: None)
+    monkeypatch.setattr(_kernel_choice, "screen_kernel", lambda: screen)
+    rng = np.random.default_rng(6)
+    q = rng.uniform(-np.pi, np.pi, (500, 12))
+    for cap in (None, 0.05):
+        mixed, ref = model.distance_batch(q, cap), model.reference_batch(q, cap)
+        _, decided = model._screened_batch(screen, q, np.inf if cap is None else cap)
+        assert 0.2 < decided.mean() < 1.0  # both paths are exercised
+        np.testing.assert_allclose(mixed.distance, ref.distance, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(mixed.capped, ref.capped)
+        np.testing.assert_array_equal(mixed.part[decided], ref.part[decided])

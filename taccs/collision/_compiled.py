@@ -457,6 +457,176 @@ def _heights(x, fn, fo, fs, fc, out):
 
 
 @njit(**_JIT)
+def _broad(
+    qt,
+    W,
+    W2,
+    wxv,
+    wwv,
+    p_k,
+    p_seg_a,
+    p_seg_b,
+    half_h,
+    ap_p,
+    ap_o,
+    ap_radii,
+    o_seg_a,
+    o_seg_b,
+    R,
+    p,
+    E,
+    A,
+    B,
+    lb,
+    key,
+    x,
+):
+    """Forward kinematics of one configuration into R, p; part axis segments A, B; the capsule lower bound
+    ``lb`` of every pair and its ``key = lb - h/2``. Returns the least key."""
+    fk(qt, W, W2, wxv, wwv, R, p, E)
+    for pi in range(p_k.shape[0]):
+        _xform_row(R, p, p_k[pi], p_seg_a, pi, x)
+        _put_row(A, pi, x)
+        _xform_row(R, p, p_k[pi], p_seg_b, pi, x)
+        _put_row(B, pi, x)
+    kmin = np.inf
+    for a in range(ap_p.shape[0]):
+        pi, oi = ap_p[a], ap_o[a]
+        ds = _segseg(
+            A[pi, 0], A[pi, 1], A[pi, 2], B[pi, 0], B[pi, 1], B[pi, 2],
+            o_seg_a[oi, 0], o_seg_a[oi, 1], o_seg_a[oi, 2], o_seg_b[oi, 0], o_seg_b[oi, 1], o_seg_b[oi, 2],
+        )[0]  # fmt: skip
+        lb[a] = ds - ap_radii[a]
+        key[a] = lb[a] - half_h[pi]
+        kmin = min(kmin, key[a])
+    return kmin
+
+
+@njit(**_JIT)
+def _contained(
+    t,
+    R,
+    p,
+    A,
+    B,
+    lb,
+    p_k,
+    p_R0,
+    p_o0,
+    p_is_box,
+    p_n_int,
+    p_half,
+    p_rad2,
+    ap_p,
+    ap_o,
+    o_fstart,
+    o_fcount,
+    o_vstart,
+    o_vcount,
+    vertices,
+    fn,
+    fo,
+    r_start,
+    r_count,
+    r_centre,
+    r_k,
+    e_start,
+    e_count,
+    e_verts,
+    e_k,
+    xr,
+    yo,
+    c,
+    ev,
+    Rp,
+    sd,
+):
+    """Containment in configuration t, in the reference's order (slice centres inside obstacles, obstacle
+    vertices inside robot parts, element centres inside obstacles: round elements, then box faces; pairs in
+    table order): the (part, obstacle) of the first one found, its point written to xr[t] and yo[t]; (-1, -1)
+    if none. Only pairs whose capsules overlap (lb <= 0) can have one."""
+    n_pairs = ap_p.shape[0]
+    for a in range(n_pairs):
+        if lb[a] > 0.0 or p_is_box[ap_p[a]]:
+            continue
+        pi, oi = ap_p[a], ap_o[a]
+        t_in, t_out = -np.inf, np.inf
+        for f in range(o_fstart[oi], o_fstart[oi] + o_fcount[oi]):
+            ha = fn[f, 0] * A[pi, 0] + fn[f, 1] * A[pi, 1] + fn[f, 2] * A[pi, 2] - fo[f]
+            hb = fn[f, 0] * B[pi, 0] + fn[f, 1] * B[pi, 1] + fn[f, 2] * B[pi, 2] - fo[f]
+            dh = hb - ha
+            if dh < 0:
+                t_in = max(t_in, -ha / dh)
+            elif dh == 0 and ha > 0:
+                t_in = np.inf
+            elif dh > 0:
+                t_out = min(t_out, -ha / dh)
+        t_in, t_out = max(t_in, 0.0), min(t_out, 1.0)
+        ni = p_n_int[pi]
+        if t_in > t_out:
+            continue
+        kk = np.ceil(t_in * ni)
+        if kk <= t_out * ni:
+            for i in range(3):
+                c[i] = A[pi, i] + (kk / ni) * (B[pi, i] - A[pi, i])
+            _put_row(xr, t, c)
+            _put_row(yo, t, c)
+            return pi, oi
+    for a in range(n_pairs):
+        if lb[a] > 0.0:
+            continue
+        pi, oi = ap_p[a], ap_o[a]
+        k = p_k[pi]
+        # The part's frame: Rp = R_k R0, pp = R_k o0 + p_k; loc = Rp^T (x - pp).
+        _xform(R, p, k, p_o0[pi], c)
+        for i in range(3):
+            for j in range(3):
+                Rp[j, i] = (
+                    R[k, j, 0] * p_R0[pi, 0, i] + R[k, j, 1] * p_R0[pi, 1, i] + R[k, j, 2] * p_R0[pi, 2, i]
+                )
+        hf0, hf1, hf2 = p_half[pi, 0], p_half[pi, 1], p_half[pi, 2]
+        for vi in range(o_vstart[oi], o_vstart[oi] + o_vcount[oi]):
+            n0, n1, n2 = vertices[vi, 0] - c[0], vertices[vi, 1] - c[1], vertices[vi, 2] - c[2]
+            if n0 * n0 + n1 * n1 + n2 * n2 > p_rad2[pi]:
+                continue  # outside the part's bounding sphere (p_rad2 has a margin for round-off)
+            l0 = (Rp[0, 0] * n0 + Rp[1, 0] * n1) + Rp[2, 0] * n2
+            l1 = (Rp[0, 1] * n0 + Rp[1, 1] * n1) + Rp[2, 1] * n2
+            l2 = (Rp[0, 2] * n0 + Rp[1, 2] * n1) + Rp[2, 2] * n2
+            if p_is_box[pi]:
+                inside = abs(l0) <= hf0 and abs(l1) <= hf1 and abs(l2) <= hf2
+            else:
+                inside = abs(l2) <= hf2 and math.hypot(l0, l1) <= hf0
+            if inside:
+                _put_row(xr, t, vertices[vi])
+                _put_row(yo, t, vertices[vi])
+                return pi, oi
+    for a in range(n_pairs):
+        if lb[a] > 0.0:
+            continue
+        pi, oi = ap_p[a], ap_o[a]
+        for e in range(r_start[pi], r_start[pi] + r_count[pi]):
+            _xform_row(R, p, r_k[e], r_centre, e, c)
+            if _heights(c, fn, fo, o_fstart[oi], o_fcount[oi], sd) <= 0.0:
+                _put_row(xr, t, c)
+                _put_row(yo, t, c)
+                return pi, oi
+    for a in range(n_pairs):
+        if lb[a] > 0.0:
+            continue
+        pi, oi = ap_p[a], ap_o[a]
+        for e in range(e_start[pi], e_start[pi] + e_count[pi]):
+            for v in range(4):
+                _xform(R, p, e_k[e], e_verts[e, v], ev[v])
+            for i in range(3):
+                c[i] = (ev[0, i] + ev[1, i] + ev[2, i] + ev[3, i]) / 4.0
+            if _heights(c, fn, fo, o_fstart[oi], o_fcount[oi], sd) <= 0.0:
+                _put_row(xr, t, c)
+                _put_row(yo, t, c)
+                return pi, oi
+    return -1, -1
+
+
+@njit(**_JIT)
 def evaluate_batch(
     q,
     cap,
@@ -473,6 +643,7 @@ def evaluate_batch(
     p_is_box,
     p_n_int,
     p_half,
+    p_rad2,
     ap_p,
     ap_o,
     ap_radii,
@@ -530,142 +701,28 @@ def evaluate_batch(
     sd = np.empty(f_max)
     status = np.zeros(f_max, dtype=np.int8)
     x, y = np.empty(3), np.empty(3)
-    c, nr, loc = np.empty(3), np.empty(3), np.empty(3)
+    c, nr = np.empty(3), np.empty(3)
     ev = np.empty((4, 3))
+    Rp = np.empty((3, 3))
     va, vb = np.empty(3), np.empty(3)
     na = np.empty(3)
     nan = np.nan
     for t in range(n_cfg):
-        fk(q[t], W, W2, wxv, wwv, R, p, E)
-        for pi in range(n_parts):
-            _xform_row(R, p, p_k[pi], p_seg_a, pi, x)
-            _put_row(A, pi, x)
-            _xform_row(R, p, p_k[pi], p_seg_b, pi, x)
-            _put_row(B, pi, x)
-        for a in range(n_pairs):
-            pi, oi = ap_p[a], ap_o[a]
-            ds = _segseg(
-                A[pi, 0],
-                A[pi, 1],
-                A[pi, 2],
-                B[pi, 0],
-                B[pi, 1],
-                B[pi, 2],
-                o_seg_a[oi, 0],
-                o_seg_a[oi, 1],
-                o_seg_a[oi, 2],
-                o_seg_b[oi, 0],
-                o_seg_b[oi, 1],
-                o_seg_b[oi, 2],
-            )[0]
-            lb[a] = ds - ap_radii[a]
-            key[a] = lb[a] - half_h[pi]
+        _broad(
+            q[t], W, W2, wxv, wwv, p_k, p_seg_a, p_seg_b, half_h, ap_p, ap_o, ap_radii, o_seg_a, o_seg_b, R,
+            p, E, A, B, lb, key, x
+        )  # fmt: skip
         best = np.inf
         low = np.inf
-        bp, bo = -1, -1
         for i in range(3):
             xr[t, i] = nan
             yo[t, i] = nan
-        # ---- containment, in the reference's order: slice centres inside obstacles.
-        found = False
-        for a in range(n_pairs):
-            if lb[a] > 0.0 or p_is_box[ap_p[a]]:
-                continue
-            pi, oi = ap_p[a], ap_o[a]
-            t_in, t_out = -np.inf, np.inf
-            for f in range(o_fstart[oi], o_fstart[oi] + o_fcount[oi]):
-                ha = fn[f, 0] * A[pi, 0] + fn[f, 1] * A[pi, 1] + fn[f, 2] * A[pi, 2] - fo[f]
-                hb = fn[f, 0] * B[pi, 0] + fn[f, 1] * B[pi, 1] + fn[f, 2] * B[pi, 2] - fo[f]
-                dh = hb - ha
-                if dh < 0:
-                    t_in = max(t_in, -ha / dh)
-                elif dh == 0 and ha > 0:
-                    t_in = np.inf
-                elif dh > 0:
-                    t_out = min(t_out, -ha / dh)
-            t_in, t_out = max(t_in, 0.0), min(t_out, 1.0)
-            ni = p_n_int[pi]
-            if t_in > t_out:
-                continue
-            kk = np.ceil(t_in * ni)
-            if kk <= t_out * ni:
-                for i in range(3):
-                    c[i] = A[pi, i] + (kk / ni) * (B[pi, i] - A[pi, i])
-                _put_row(xr, t, c)
-                _put_row(yo, t, c)
-                bp, bo = pi, oi
-                found = True
-                break
-        # Obstacle vertices inside robot parts.
-        if not found:
-            for a in range(n_pairs):
-                if lb[a] > 0.0:
-                    continue
-                pi, oi = ap_p[a], ap_o[a]
-                k = p_k[pi]
-                for vi in range(o_vstart[oi], o_vstart[oi] + o_vcount[oi]):
-                    # loc = Rp^T (x - pp), Rp = R_k R0, pp = R_k o0 + p_k
-                    _xform(R, p, k, p_o0[pi], c)
-                    for i in range(3):
-                        nr[i] = vertices[vi, i] - c[i]
-                    for i in range(3):
-                        s = 0.0
-                        for j in range(3):
-                            rp = (
-                                R[k, j, 0] * p_R0[pi, 0, i]
-                                + R[k, j, 1] * p_R0[pi, 1, i]
-                                + R[k, j, 2] * p_R0[pi, 2, i]
-                            )
-                            s += rp * nr[j]
-                        loc[i] = s
-                    hf = p_half[pi]
-                    if p_is_box[pi]:
-                        inside = abs(loc[0]) <= hf[0] and abs(loc[1]) <= hf[1] and abs(loc[2]) <= hf[2]
-                    else:
-                        inside = abs(loc[2]) <= hf[2] and math.hypot(loc[0], loc[1]) <= hf[0]
-                    if inside:
-                        _put_row(xr, t, vertices[vi])
-                        _put_row(yo, t, vertices[vi])
-                        bp, bo = pi, oi
-                        found = True
-                        break
-                if found:
-                    break
-        # Element centres (round elements, then box faces) inside obstacles.
-        if not found:
-            for a in range(n_pairs):
-                if lb[a] > 0.0:
-                    continue
-                pi, oi = ap_p[a], ap_o[a]
-                for e in range(r_start[pi], r_start[pi] + r_count[pi]):
-                    _xform_row(R, p, r_k[e], r_centre, e, c)
-                    if _heights(c, fn, fo, o_fstart[oi], o_fcount[oi], sd) <= 0.0:
-                        _put_row(xr, t, c)
-                        _put_row(yo, t, c)
-                        bp, bo = pi, oi
-                        found = True
-                        break
-                if found:
-                    break
-        if not found:
-            for a in range(n_pairs):
-                if lb[a] > 0.0:
-                    continue
-                pi, oi = ap_p[a], ap_o[a]
-                for e in range(e_start[pi], e_start[pi] + e_count[pi]):
-                    for v in range(4):
-                        _xform(R, p, e_k[e], e_verts[e, v], ev[v])
-                    for i in range(3):
-                        c[i] = (ev[0, i] + ev[1, i] + ev[2, i] + ev[3, i]) / 4.0
-                    if _heights(c, fn, fo, o_fstart[oi], o_fcount[oi], sd) <= 0.0:
-                        _put_row(xr, t, c)
-                        _put_row(yo, t, c)
-                        bp, bo = pi, oi
-                        found = True
-                        break
-                if found:
-                    break
-        if found:
+        bp, bo = _contained(
+            t, R, p, A, B, lb, p_k, p_R0, p_o0, p_is_box, p_n_int, p_half, p_rad2, ap_p, ap_o, o_fstart,
+            o_fcount, o_vstart, o_vcount, vertices, fn, fo, r_start, r_count, r_centre, r_k, e_start,
+            e_count, e_verts, e_k, xr, yo, c, ev, Rp, sd
+        )  # fmt: skip
+        if bp >= 0:
             dist[t], lower[t], part[t], obst[t] = 0.0, 0.0, bp, bo
             continue
         # ---- branch and bound over the pairs in increasing order of lb - h/2.
@@ -813,3 +870,101 @@ def evaluate_batch(
         dist[t] = min(best, cap)
         lower[t] = min(low, cap)
         part[t], obst[t] = bp, bo
+
+
+@njit(**_JIT)
+def screen_batch(
+    q,
+    cap,
+    W,
+    W2,
+    wxv,
+    wwv,
+    p_k,
+    p_seg_a,
+    p_seg_b,
+    half_h,
+    p_R0,
+    p_o0,
+    p_is_box,
+    p_n_int,
+    p_half,
+    p_rad2,
+    ap_p,
+    ap_o,
+    ap_radii,
+    o_seg_a,
+    o_seg_b,
+    o_fstart,
+    o_fcount,
+    o_vstart,
+    o_vcount,
+    vertices,
+    fn,
+    fo,
+    f_nv,
+    f_verts,
+    f_en,
+    f_ec,
+    f_enu,
+    f_ecu,
+    f_nbr,
+    r_start,
+    r_count,
+    r_centre,
+    r_normal,
+    r_radius,
+    r_is_disc,
+    r_k,
+    e_start,
+    e_count,
+    e_verts,
+    e_k,
+    dist,
+    lower,
+    part,
+    obst,
+    xr,
+    yo,
+    decided,
+):
+    """The first stages of :func:`evaluate_batch` alone (it compiles in a fraction of the time, so that a
+    cold cache gets it first): the results of the configurations decided by containment or by every pair's
+    capsule bound exceeding the cap, into the outputs, and ``decided[t]``; the others are left to a full
+    evaluation."""
+    n_parts = p_k.shape[0]
+    n_pairs = ap_p.shape[0]
+    f_max = 1
+    for o in range(o_fcount.shape[0]):
+        f_max = max(f_max, o_fcount[o])
+    R = np.empty((13, 3, 3))
+    p = np.empty((13, 3))
+    E = np.empty((3, 3))
+    A = np.empty((n_parts, 3))
+    B = np.empty((n_parts, 3))
+    lb = np.empty(n_pairs)
+    key = np.empty(n_pairs)
+    sd = np.empty(f_max)
+    x, c = np.empty(3), np.empty(3)
+    ev = np.empty((4, 3))
+    Rp = np.empty((3, 3))
+    for t in range(q.shape[0]):
+        kmin = _broad(
+            q[t], W, W2, wxv, wwv, p_k, p_seg_a, p_seg_b, half_h, ap_p, ap_o, ap_radii, o_seg_a, o_seg_b, R,
+            p, E, A, B, lb, key, x
+        )  # fmt: skip
+        for i in range(3):
+            xr[t, i] = np.nan
+            yo[t, i] = np.nan
+        bp, bo = _contained(
+            t, R, p, A, B, lb, p_k, p_R0, p_o0, p_is_box, p_n_int, p_half, p_rad2, ap_p, ap_o, o_fstart,
+            o_fcount, o_vstart, o_vcount, vertices, fn, fo, r_start, r_count, r_centre, r_k, e_start,
+            e_count, e_verts, e_k, xr, yo, c, ev, Rp, sd
+        )  # fmt: skip
+        decided[t] = True
+        if bp >= 0:
+            dist[t], lower[t], part[t], obst[t] = 0.0, 0.0, bp, bo
+        elif kmin > cap + CULL_TOL:  # every pair culled, as evaluate_batch would
+            dist[t], lower[t], part[t], obst[t] = cap, cap, -1, -1
+        else:
+            decided[t] = False

@@ -26,7 +26,7 @@ ARG_TYPES = (
     ("q", _F2), ("cap", _F),
     ("W", _F3), ("W2", _F3), ("wxv", _F2), ("wwv", _F2),
     ("p_k", _I1), ("p_seg_a", _F2), ("p_seg_b", _F2), ("half_h", _F1), ("p_R0", _F3), ("p_o0", _F2),
-    ("p_is_box", _B1), ("p_n_int", _I1), ("p_half", _F2),
+    ("p_is_box", _B1), ("p_n_int", _I1), ("p_half", _F2), ("p_rad2", _F1),
     ("ap_p", _I1), ("ap_o", _I1), ("ap_radii", _F1),
     ("o_seg_a", _F2), ("o_seg_b", _F2), ("o_fstart", _I1), ("o_fcount", _I1), ("o_vstart", _I1),
     ("o_vcount", _I1), ("vertices", _F2),
@@ -38,16 +38,39 @@ ARG_TYPES = (
     ("dist", _F1), ("lower", _F1), ("part", _I1), ("obst", _I1), ("xr", _F2), ("yo", _F2),
 )  # fmt: skip
 SIGNATURE = "void(" + ", ".join(t for _, t in ARG_TYPES) + ")"
+#: ``screen_batch``: the same arguments and ``decided`` (N,) bool.
+SCREEN_SIGNATURE = "void(" + ", ".join([t for _, t in ARG_TYPES] + [_B1]) + ")"
 
-#: The clearance kernel's child goes first (priority 0): the planner spends most of its time in it.
-_PROCESS = CompileProcess(_MODULE, (("evaluate_batch", SIGNATURE),), priority=0)
-_CLEARANCE = LazyKernel(_MODULE, "evaluate_batch", "clearance", SIGNATURE, _PROCESS)
+#: On a cold cache the screen kernel compiles first (a child of its own, a few seconds: the configurations in
+#: collision or far from everything, most of a planner's batches), then the full kernel (its child loads the
+#: shared parts from the cache), then the IK kernels (priority 2).
+_SCREEN = LazyKernel(
+    _MODULE, "screen_batch", "clearance screen", SCREEN_SIGNATURE,
+    CompileProcess(_MODULE, (("screen_batch", SCREEN_SIGNATURE),), priority=0),
+)  # fmt: skip
+_CLEARANCE = LazyKernel(
+    _MODULE, "evaluate_batch", "clearance", SIGNATURE,
+    CompileProcess(_MODULE, (("evaluate_batch", SIGNATURE),), priority=1),
+)  # fmt: skip
+
+
+def start() -> None:
+    """Start getting the kernels: the full one from the cache if it is there, else both compiled in the
+    background, the screen kernel first."""
+    if _CLEARANCE.get(background=False) is None:
+        _SCREEN.get()
+        _CLEARANCE.get()
 
 
 def kernel() -> Callable | None:
     """The compiled ``evaluate_batch``, or ``None`` while it is not ready (or unavailable); starts getting it
     (a cache load, or a compile in a child process) on the first call."""
     return _CLEARANCE.get()
+
+
+def screen_kernel() -> Callable | None:
+    """The compiled ``screen_batch``, or ``None`` while it is not ready (or unavailable)."""
+    return _SCREEN.get()
 
 
 def wait_compiled(args: tuple = ()) -> Callable | None:

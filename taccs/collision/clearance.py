@@ -167,6 +167,12 @@ class ClearanceModel:
         self.p_half = np.array(
             [p.size / 2 if p.kind == "box" else [p.radius, p.radius, p.length / 2] for p in env.parts]
         )
+        # Squared radius of each part's bounding sphere about its centre, with a margin for round-off (the
+        # compiled kernel's containment test skips obstacle vertices outside it).
+        corner = np.where(
+            self.p_is_box, np.linalg.norm(self.p_half, axis=1), np.hypot(self.p_half[:, 0], self.p_half[:, 2])
+        )
+        self.p_rad2 = (corner * (1.0 + 1e-9) + 1e-12) ** 2
         # Obstacles: face ranges, vertex ranges, an interior point from which to cast rays.
         self.o_fstart, self.o_fcount = _ranges(sc.face_obstacle, n_obs)
         self.o_vstart, self.o_vcount = _ranges(sc.vertex_obstacle, n_obs)
@@ -211,6 +217,7 @@ class ClearanceModel:
                 self.p_is_box,
                 self.p_n_int.astype(np.intp),
                 self.p_half,
+                self.p_rad2,
                 self.ap_p,
                 self.ap_o,
                 self.ap_radii,
@@ -245,7 +252,7 @@ class ClearanceModel:
         )
         # Start getting the compiled kernel now (a cache load, or on a cold cache a compile in a child
         # process), so that it is ready as early as possible.
-        _kernel_choice.kernel()
+        _kernel_choice.start()
 
     @classmethod
     def for_problem(cls, robot, problem) -> ClearanceModel:
@@ -295,25 +302,56 @@ class ClearanceModel:
         cap = np.inf if cap is None else float(cap)
         if not _compiled:
             return self._reference_chunks(q, cap)
-        # The compiled kernel if it is ready; else the numpy pipeline, chunk by chunk, until it is (on a
-        # cold cache it arrives during a large batch; both give the same results to round-off).
+        return self._fastest(q, cap)
+
+    def _fastest(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
+        """The compiled kernel if it is ready. Else (a cold cache, while it compiles) the screen kernel if it
+        is, for the configurations it decides, and the numpy pipeline for the rest, chunk by chunk, until the
+        kernel is ready; all give the same results to round-off."""
+        kernel = _kernel_choice.kernel()
+        if kernel is not None:
+            return self._compiled_batch(kernel, q, cap)
+        screen = _kernel_choice.screen_kernel()
+        if screen is not None:
+            res, decided = self._screened_batch(screen, q, cap)
+            rest = np.flatnonzero(~decided)
+            if len(rest):
+                sub = self._numpy_until_compiled(q[rest], cap)
+                for f in _BATCH_ARRAYS:
+                    getattr(res, f)[rest] = getattr(sub, f)
+            return res
+        return self._numpy_until_compiled(q, cap)
+
+    def _numpy_until_compiled(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
         done = []
         start = 0
         while True:
-            kernel = _kernel_choice.kernel()
-            if kernel is not None:
-                done.append(self._compiled_batch(kernel, q[start:], cap))
-                break
             done.append(_evaluate(self, q[start : start + _CHUNK], cap))
             start += _CHUNK
             if start >= len(q):
                 break
+            kernel = _kernel_choice.kernel()
+            if kernel is not None:
+                done.append(self._compiled_batch(kernel, q[start:], cap))
+                break
         return done[0] if len(done) == 1 else self._concat(done)
+
+    def _outputs(self, n: int) -> tuple[NDArray, ...]:
+        return (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+
+    def _screened_batch(self, screen, q: NDArray[np.float64], cap: float):  # noqa: ANN001, ANN202
+        n = q.shape[0]
+        out, yo, decided = self._outputs(n), np.empty((n, 3)), np.zeros(n, dtype=bool)
+        screen(np.ascontiguousarray(q), cap, *self._tables, *out, yo, decided)
+        dist, lower, part, obst, xr = out
+        res = ClearanceBatch(
+            dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
+        )
+        return res, decided
 
     def _compiled_batch(self, kernel, q: NDArray[np.float64], cap: float) -> ClearanceBatch:  # noqa: ANN001
         n = q.shape[0]
-        out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
-        yo = np.empty((n, 3))
+        out, yo = self._outputs(n), np.empty((n, 3))
         kernel(np.ascontiguousarray(q), cap, *self._tables, *out, yo)
         dist, lower, part, obst, xr = out
         return ClearanceBatch(
