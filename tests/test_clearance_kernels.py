@@ -218,6 +218,7 @@ def test_kernel_arriving_during_a_batch_changes_nothing(monkeypatch):
         return compiled if len(calls) > 2 else None
 
     monkeypatch.setattr(_kernel_choice, "kernel", arrives_late)
+    monkeypatch.setattr(_kernel_choice, "screen_kernel", lambda: None)
     rng = np.random.default_rng(5)
     q = rng.uniform(-np.pi, np.pi, (3 * clearance._CHUNK + 7, 12))
     mixed, ref = model.distance_batch(q), model.reference_batch(q)
