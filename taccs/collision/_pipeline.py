@@ -137,8 +137,12 @@ def evaluate(m, q: NDArray[np.float64], cap: float):
     overlap = lb <= 0.0
     on, op, oo = n_idx[overlap], p_idx[overlap], o_idx[overlap]
     _slice_centres_inside(m, A[on, op], B[on, op], on, op, oo, half_h, cands)
-    _obstacle_vertices_in_parts(m, R, p, on, op, oo, cands)
     hit = np.zeros(n_cfg, dtype=bool)
+    for item in cands.items:
+        hit[item[0]] = True
+    # A configuration with a slice centre inside needs no other test: that candidate comes first.
+    rest = ~hit[on]
+    _obstacle_vertices_in_parts(m, R, p, on[rest], op[rest], oo[rest], cands)
     for item in cands.items:
         hit[item[0]] = True
     live = ~hit[n_idx]
@@ -221,7 +225,11 @@ def _obstacle_vertices_in_parts(m, R, p, n_idx, p_idx, o_idx, cands) -> None:
     Rp, pp = part_frames(m, R, p, n_idx, p_idx)
     rows, vid = expand(m.o_vstart[o_idx], m.o_vcount[o_idx])
     x = m.scene.vertices[vid]
-    loc = np.einsum("mji,mj->mi", Rp[rows], x - pp[rows])
+    rel = x - pp[rows]
+    # Only vertices in the part's bounding sphere (with a margin for round-off) can be inside.
+    near = np.flatnonzero(K.dot(rel, rel) <= m.p_rad2[p_idx[rows]])
+    rows, x = rows[near], x[near]
+    loc = np.einsum("mji,mj->mi", Rp[rows], rel[near])
     half = m.p_half[p_idx[rows]]
     inside = np.where(
         m.p_is_box[p_idx[rows]],
@@ -253,16 +261,18 @@ def _round_setup(m, R, p, n_idx, p_idx, o_idx, half_h, cands):
 
 def _round_faces(m, e, U, hit, cands) -> None:
     sc = m.scene
+    # The elements still in play, alone (fewer rows through every step below).
+    e = _rows(e, ~e["inside"] & ~hit[e["ni"]] & (e["sd"].max(axis=1) - e["r"] - e["hh"] <= U[e["ni"]]))
+    cosang = np.nan_to_num(plane_heights(m, e["oi"], e["n"], offsets=False), neginf=0.0)
+    if len(cosang) > TIGHTEN_MIN:
+        _tighten(m, e, np.ones(len(cosang), dtype=bool), cosang, U)
+        keep = e["sd"].max(axis=1) - e["r"] - e["hh"] <= U[e["ni"]]
+        e, cosang = _rows(e, keep), cosang[keep]
     ni, oi, r, hh, sd = e["ni"], e["oi"], e["r"], e["hh"], e["sd"]
-    keep = ~e["inside"] & ~hit[ni] & (sd.max(axis=1) - r - hh <= U[ni])
-    cosang = np.nan_to_num(plane_heights(m, oi, e["n"], offsets=False), neginf=0.0)
-    if np.count_nonzero(keep) > TIGHTEN_MIN:
-        _tighten(m, e, keep, cosang, U)
-        keep &= sd.max(axis=1) - r - hh <= U[ni]
     # Element x face: the circle's height above the face plane spans sd +- s, s = r sin(angle of the normals).
     s = r[:, None] * np.sqrt(np.maximum(1.0 - cosang * cosang, 0.0))
     plane_lb = np.maximum(np.abs(sd) - s, 0.0)
-    visible = keep[:, None] & (sd + s >= 0.0)
+    visible = sd + s >= 0.0
     fmask = visible & (plane_lb - hh[:, None] <= U[ni][:, None])
     j, fl = np.nonzero(fmask)
     if not len(j):
@@ -330,6 +340,11 @@ def _round_faces(m, e, U, hit, cands) -> None:
         cross &= K.norm(xc - c[pr]) <= rr[pr]
         k = np.flatnonzero(cross)
         cands.add(nj[pr[k]], pj[pr[k]], oj[pr[k]], np.zeros(len(k)), h2[pr[k]], xc[k], xc[k])
+
+
+def _rows(e: dict, sel: NDArray) -> dict:
+    """The rows ``sel`` (a mask or indices) of every array of an element table."""
+    return {k: v[sel] for k, v in e.items()}
 
 
 def _tighten(m, e, keep, cosang, U) -> None:
