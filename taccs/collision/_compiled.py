@@ -704,6 +704,11 @@ def evaluate_batch(
     c, nr = np.empty(3), np.empty(3)
     ev = np.empty((4, 3))
     Rp = np.empty((3, 3))
+    ne_max = 1
+    for pi in range(n_parts):
+        ne_max = max(ne_max, r_count[pi])
+    elb = np.empty(ne_max)
+    edone = np.zeros(ne_max, dtype=np.bool_)
     va, vb = np.empty(3), np.empty(3)
     na = np.empty(3)
     nan = np.nan
@@ -742,14 +747,28 @@ def evaluate_batch(
             pi, oi = ap_p[a], ap_o[a]
             hh = half_h[pi]
             fs, fc = o_fstart[oi], o_fcount[oi]
-            # Round elements (slice circles, end discs).
-            for e in range(r_start[pi], r_start[pi] + r_count[pi]):
+            # Round elements (slice circles, end discs), in increasing order of their plane lower bound
+            # (largest face-plane height of the centre, minus the radius): the nearest first makes U tight at
+            # once, and the rest are culled together as soon as that bound exceeds U.
+            e0, ne = r_start[pi], r_count[pi]
+            for i in range(ne):
+                _xform_row(R, p, r_k[e0 + i], r_centre, e0 + i, c)
+                elb[i] = _heights(c, fn, fo, fs, fc, sd) - r_radius[e0 + i]
+                edone[i] = False
+            for _ in range(ne):
+                i = -1
+                lmin = np.inf
+                for j in range(ne):
+                    if not edone[j] and elb[j] < lmin:
+                        lmin, i = elb[j], j
+                if i < 0 or lmin - hh > U:
+                    break
+                edone[i] = True
+                e = e0 + i
                 r = r_radius[e]
                 _xform_row(R, p, r_k[e], r_centre, e, c)
                 _rot_row(R, r_k[e], r_normal, e, nr)
-                hmax = _heights(c, fn, fo, fs, fc, sd)
-                if hmax - r - hh > U:
-                    continue
+                _heights(c, fn, fo, fs, fc, sd)
                 # Interiors of the faces that can see the element.
                 for fl in range(fc):
                     f = fs + fl
