@@ -747,13 +747,23 @@ def evaluate_batch(
             pi, oi = ap_p[a], ap_o[a]
             hh = half_h[pi]
             fs, fc = o_fstart[oi], o_fcount[oi]
-            # Round elements (slice circles, end discs), in increasing order of their plane lower bound
-            # (largest face-plane height of the centre, minus the radius): the nearest first makes U tight at
-            # once, and the rest are culled together as soon as that bound exceeds U.
+            # Round elements (slice circles, end discs), in increasing order of a plane lower bound: over
+            # the face plane the centre is highest above (height h), the circle's lowest point is at
+            # h - r sin(angle of the normals). The nearest first makes U tight at once, and the rest are
+            # culled together as soon as that bound exceeds U.
             e0, ne = r_start[pi], r_count[pi]
             for i in range(ne):
-                _xform_row(R, p, r_k[e0 + i], r_centre, e0 + i, c)
-                elb[i] = _heights(c, fn, fo, fs, fc, sd) - r_radius[e0 + i]
+                e = e0 + i
+                _xform_row(R, p, r_k[e], r_centre, e, c)
+                hmax = -np.inf
+                fm = fs
+                for f in range(fs, fs + fc):
+                    h = fn[f, 0] * c[0] + fn[f, 1] * c[1] + fn[f, 2] * c[2] - fo[f]
+                    if h > hmax:
+                        hmax, fm = h, f
+                _rot_row(R, r_k[e], r_normal, e, nr)
+                cosang = fn[fm, 0] * nr[0] + fn[fm, 1] * nr[1] + fn[fm, 2] * nr[2]
+                elb[i] = hmax - r_radius[e] * math.sqrt(max(1.0 - cosang * cosang, 0.0))
                 edone[i] = False
             for _ in range(ne):
                 i = -1
