@@ -248,3 +248,23 @@ def test_screen_kernel_with_numpy_for_the_rest_equals_the_reference(monkeypatch)
         np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(mixed.capped, ref.capped)
         np.testing.assert_array_equal(mixed.part[decided], ref.part[decided])
+
+
+def test_single_configuration_path_equals_the_batch():
+    """ClearanceModel.distance calls the compiled kernel directly: the same result as a batch of one."""
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    assert _kernel_choice.wait_compiled() is not None
+    rng = np.random.default_rng(8)
+    for q in rng.uniform(-np.pi, np.pi, (60, 12)):
+        for cap in (None, 0.05):
+            one, batch = model.distance(q, cap), model.distance_batch(q[None], cap)[0]
+            assert (one.distance, one.lower_bound, one.pair, one.capped) == (
+                batch.distance,
+                batch.lower_bound,
+                batch.pair,
+                batch.capped,
+            )
+            np.testing.assert_array_equal(one.point_robot, batch.point_robot)
+            np.testing.assert_array_equal(one.point_obstacle, batch.point_obstacle)

@@ -35,6 +35,7 @@ and true distance > U >= lower_bound, so neither result changes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -273,7 +274,19 @@ class ClearanceModel:
         q = np.asarray(q12, dtype=float)
         if q.shape != (N_JOINTS,):
             raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
-        return self.distance_batch(q[None], cap)[0]
+        kernel = _kernel_choice.kernel()
+        # The compiled kernel directly (a planner calls this in loops: the batch path's checks and
+        # containers cost about a third of the kernel's time); anything unusual goes the batch way.
+        if kernel is None or not math.isfinite(q.sum()) or (cap is not None and not cap > 0):
+            return self.distance_batch(q[None], cap)[0]
+        c = math.inf if cap is None else float(cap)
+        dist, lower, part, obst = np.empty(1), np.empty(1), np.empty(1, np.intp), np.empty(1, np.intp)
+        xr, yo = np.empty((1, 3)), np.empty((1, 3))
+        q1 = np.ascontiguousarray(q).reshape(1, N_JOINTS)
+        kernel(q1, c, *self._tables, dist, lower, part, obst, xr, yo)
+        d, pi = float(dist[0]), int(part[0])
+        pair = None if pi < 0 else (self.part_names[pi], self.obstacle_names[int(obst[0])])
+        return ClearanceResult(d, float(lower[0]), pair, xr[0], yo[0], d >= c)
 
     def reference_batch(self, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
         """:meth:`distance_batch` by the numpy pipeline (:mod:`taccs.collision._pipeline`), the reference
