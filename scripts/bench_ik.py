@@ -12,8 +12,9 @@ On the same seeded poses (FK of uniform random configurations of one arm), in on
   * Pinocchio's damped least-squares CLIK as in Pinocchio's documentation (random start, eps 1e-4,
     1000 iterations, DT 0.1, damping 1e-12) on a subset, with its success rate.
 Prints poses per second, solutions found, worst pose error (checked with Pinocchio FK), the speed-ups over
-EAIK side by side, and whether the floors hold (issue 11): batched analytic >= 3x EAIK batched on 1 thread,
-single-pose analytic at least as fast as EAIK's single call, the same solution sets as EAIK, and at least
+EAIK side by side, and whether the floors hold (issue 11), on the median of paired rounds (ours, then EAIK,
+interleaved, so that both see the same load): batched analytic >= 3x EAIK batched on 1 thread, single-pose
+analytic at least as fast as EAIK's single call, the same solution sets as EAIK, and at least
 1,000x faster per pose than CLIK. Timings are best-of-``--repeat`` wall times on this machine; the compiled
 kernels are loaded (or compiled, on a cold numba cache: the time is printed) before any timing.
 
@@ -215,6 +216,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # EAIK
     set_match = None
+    paired: dict[str, list[float]] = {}
     try:
         eaik = eaik_robot(arm)
     except ImportError:
@@ -233,6 +235,16 @@ def main(argv: list[str] | None = None) -> int:
             flat_e = np.concatenate(eq)
             err = pose_errors(pin_arm.fk(flat_e), np.repeat(T, [len(s) for s in eq], axis=0))
             results[f"EAIK batched {threads} thr"] = _res(t, n, len(flat_e), err, 1.0)
+        # Paired, interleaved: ours then EAIK in each round, so that both see the same load of this shared
+        # machine; the floors read the median of the rounds' ratios.
+        paired = {"batched": [], "single": []}
+        for _ in range(max(args.repeat, 5)):
+            t_ours, _ = _best_time(lambda: arm.ik_batch(T), 1)
+            t_eaik, _ = _best_time(lambda: eaik.IK_batched(poses, 1), 1)
+            paired["batched"].append(t_eaik / t_ours)
+            t_ours, _ = _best_time(lambda: [arm.ik(x) for x in singles], 1)
+            t_eaik, _ = _best_time(lambda: [eaik.IK(x) for x in singles], 1)
+            paired["single"].append(t_eaik / t_ours)
         matches = [same_set(ours[i], eq[i], SET_TOL) for i in range(n)]
         set_match = {
             "poses_same_set": int(sum(mm for mm, _ in matches)),
@@ -288,8 +300,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"  {label:22} {us[ours_key]:8.3f} us = {eaik_us / us[ours_key]:5.2f}x EAIK "
                 f"({eaik_us:.3f} us); reference {us[ref_key]:8.3f} us = {eaik_us / us[ref_key]:5.2f}x"
             )
-        floors["batched >= 3x EAIK (1 thread) per pose"] = 3.0 * base <= e1
-        floors["single pose at least as fast as EAIK's single call"] = us["analytic single"] <= es
+        pb, ps = (float(np.median(paired[k_])) for k_ in ("batched", "single"))
+        print(
+            f"  paired rounds (ours, then EAIK; median of {len(paired['batched'])}): arm batched {pb:.2f}x "
+            f"(range {min(paired['batched']):.2f}-{max(paired['batched']):.2f}), arm single pose {ps:.2f}x "
+            f"(range {min(paired['single']):.2f}-{max(paired['single']):.2f})"
+        )
+        floors["batched >= 3x EAIK (1 thread) per pose (paired median)"] = pb >= 3.0
+        floors["single pose at least as fast as EAIK's single call (paired median)"] = ps >= 1.0
     if set_match is not None:
         print(
             f"same solution sets as EAIK (to {SET_TOL:g} rad): {set_match['poses_same_set']}/{n} poses, "
@@ -307,6 +325,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed": args.seed,
             "results": results,
             "eaik_sets": set_match,
+            "paired_speedup_over_eaik": paired,
             "floors": {k_: bool(v) for k_, v in floors.items()},
             "single_equals_batched": single_match,
             "compiled_equals_references": {"arm_batched": batch_match, "taccs": taccs_match},
