@@ -6,8 +6,10 @@ reading the closest pair), the envelope DI on one configuration at a time (``min
 15, and over batches of 1,000 (planner-like: IK solutions of random layer-1 poses and points on the way to
 them; uniformly random in the joint ranges; and 1,000 samples along one joint-space motion), once with
 ``cap``, and the numpy reference pipeline; it prints each time and its speed as a multiple of Coal's
-(higher is faster). The compiled kernel is compiled (or loaded from numba's cache) before timing. Results
-also go to ``OUT/bench_distance.json``. No assertion: the issue's goals are read off the printed ratios.
+(higher is faster; best-of-``--repeat`` times, and the median of paired rounds in which Coal and the method
+run one after the other, so that both see the same load of this shared machine). The compiled kernel is
+compiled (or loaded from numba's cache) before timing. Results also go to ``OUT/bench_distance.json``. No
+assertion: the issue's goals are read off the printed ratios.
 
 Usage: ``python scripts/bench_distance.py [--seed 0] [--out results/] [--repeat 5] [--cap 0.1]``
 """
@@ -78,31 +80,39 @@ def bench_case(name: str, rng: np.random.Generator, repeat: int, cap: float) -> 
         for row in qs:
             ref.distance(row)
 
-    rows = {}
-    coal = best_time(lambda: coal_bare(q[:300]), max(1, repeat // 2)) / 300
-    rows["Coal pin.computeDistances (bare loop)"] = coal
-    rows["exact_distance (Coal, per configuration)"] = (
-        best_time(lambda: exact_loop(q[:300]), max(1, repeat // 2)) / 300
-    )
-    rows["envelope single"] = best_time(lambda: single_loop(q[:n_single]), max(1, repeat // 2)) / n_single
     swarms = [q[i : i + 15] for i in range(0, 990, 15)]
-    rows["envelope swarm 15"] = best_time(lambda: [model.distance_batch(s) for s in swarms], repeat) / 990
-    for label, qs in (
-        ("batch 1000 planner-like", q),
-        ("batch 1000 random", q_random),
-        ("batch 1000 motion", motion),
-    ):
-        rows[f"envelope {label}"] = best_time(lambda qs=qs: model.distance_batch(qs), repeat) / len(qs)
-    rows[f"envelope batch 1000 planner-like, cap {cap:g} m"] = best_time(
-        lambda: model.distance_batch(q, cap=cap), repeat
-    ) / len(q)
-    rows["numpy reference, batch 1000 planner-like"] = best_time(lambda: model.reference_batch(q), 1) / len(q)
+    # (label, call, configurations per call, repeats)
+    methods = [
+        ("exact_distance (Coal, per configuration)", lambda: exact_loop(q[:300]), 300, repeat),
+        ("envelope single", lambda: single_loop(q[:n_single]), n_single, repeat),
+        ("envelope swarm 15", lambda: [model.distance_batch(s) for s in swarms], 990, repeat),
+        ("envelope batch 1000 planner-like", lambda: model.distance_batch(q), len(q), repeat),
+        ("envelope batch 1000 random", lambda: model.distance_batch(q_random), len(q), repeat),
+        ("envelope batch 1000 motion", lambda: model.distance_batch(motion), len(q), repeat),
+        (f"envelope batch 1000 planner-like, cap {cap:g} m", lambda: model.distance_batch(q, cap=cap), len(q),
+         repeat),
+        ("numpy reference, batch 1000 planner-like", lambda: model.reference_batch(q), len(q), 1),
+    ]  # fmt: skip
+    rows = {}
+    paired = {}
+    coal = best_time(lambda: coal_bare(q[:300]), repeat) / 300
+    rows["Coal pin.computeDistances (bare loop)"] = coal
+    paired["Coal pin.computeDistances (bare loop)"] = 1.0
+    for label, call, n_cfg, reps in methods:
+        rows[label] = best_time(call, reps) / n_cfg
+        # Paired rounds, Coal then the method, so that both see the same load of this shared machine.
+        ratios = []
+        for _ in range(reps):
+            t_coal = best_time(lambda: coal_bare(q[:300]), 1) / 300
+            ratios.append(t_coal / (best_time(call, 1) / n_cfg))
+        paired[label] = float(np.median(ratios))
     di = model.distance_batch(q)
     return {
         "case": name,
         "compiled": compiled,
         "coal_pairs": n_pairs,
         "per_config_s": rows,
+        "paired_speed_x_coal": paired,
         "coal_s": coal,
         "colliding_fraction": float(np.mean(di.distance == 0.0)),
     }
@@ -126,9 +136,9 @@ def main() -> None:
             f"\n{name}: {res['colliding_fraction']:.0%} of 1000 planner-like configurations in collision; "
             f"compiled kernel {'on' if res['compiled'] else 'OFF (numpy)'}; Coal on {res['coal_pairs']} pairs"
         )
-        print(f"  {'method':48s} {'us/config':>10s} {'speed x Coal':>13s}")
+        print(f"  {'method':48s} {'us/config':>10s} {'speed x Coal':>13s} {'paired median':>14s}")
         for label, t in res["per_config_s"].items():
-            print(f"  {label:48s} {t * 1e6:10.1f} {coal / t:13.2f}")
+            print(f"  {label:48s} {t * 1e6:10.1f} {coal / t:13.2f} {res['paired_speed_x_coal'][label]:14.2f}")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "bench_distance.json").write_text(json.dumps(results, indent=2))
     print(f"\nwrote {args.out / 'bench_distance.json'}")
