@@ -12,7 +12,10 @@ By default the venv gets its dependencies from an existing environment (``--deps
 running this script) through a ``.pth`` file, as ``.ci/wheel_check`` does; ``--full-install`` installs them
 from the package index instead (minutes). Either way taccs itself is only the fresh wheel.
 
-    python scripts/bench_coldstart.py [--deps-from PYTHON | --full-install] [--runs 2] [--keep DIR]
+    python scripts/bench_coldstart.py [--deps-from PYTHON | --full-install] [--runs 2] [--numpy-run]
+
+``--numpy-run`` adds a run with ``TACCS_KERNELS=numpy`` (the numpy / scalar references alone, what serves
+a cold first run until the compiled kernels arrive).
 """
 
 from __future__ import annotations
@@ -94,6 +97,9 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=2, help="runs of the main command (the first is cold)")
     parser.add_argument("--keep", type=Path, default=None, help="build the venv here and keep it")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    parser.add_argument(
+        "--numpy-run", action="store_true", help="also a run with TACCS_KERNELS=numpy (the references alone)"
+    )
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="taccs-cold-")) if args.keep is None else args.keep
     tmp.mkdir(parents=True, exist_ok=True)
@@ -110,28 +116,32 @@ def main() -> None:
         cmd = main_command()
         print("+ " + " ".join(cmd))
         rows = []
-        for i in range(args.runs):
+        labels = ["cold" if i == 0 else "warm" for i in range(args.runs)] + (
+            ["numpy"] if args.numpy_run else []
+        )
+        for i, label in enumerate(labels):
             work = tmp / f"run{i + 1}"
             shutil.rmtree(work, ignore_errors=True)
             work.mkdir()
             load = os.getloadavg()[0]
             start = time.perf_counter()
-            out = run(cmd, cwd=work, env=clean_env(bin_dir))
+            env = clean_env(bin_dir)
+            if label == "numpy":
+                env["TACCS_KERNELS"] = "numpy"
+            out = run(cmd, cwd=work, env=env)
             total = time.perf_counter() - start
             match = WALL.search(out.stdout)
             rows.append(
                 {
                     "run": i + 1,
-                    "cache": "cold" if i == 0 else "warm",
+                    "cache": label,
                     "planning_s": float(match.group(1)) if match else None,
                     "total_wall_s": total,
                     "load_1min": load,
                     "cache_files_after": len(numba_cache_files(bin_dir)),
                 }
             )
-        print(
-            f"{'run':>4} {'numba cache':>12} {'planning [s]':>13} {'total wall [s]':>15} {'load (1 min)':>13}"
-        )
+        print(f"{'run':>4} {'kernels':>12} {'planning [s]':>13} {'total wall [s]':>15} {'load (1 min)':>13}")
         for r in rows:
             print(
                 f"{r['run']:>4} {r['cache']:>12} {r['planning_s']:>13.2f} {r['total_wall_s']:>15.2f} "

@@ -13,9 +13,11 @@ Where the compile runs: for kernels given a :class:`CompileProcess` (an explicit
 process that compiles a group of kernels into numba's cache, which this process then loads (milliseconds);
 otherwise in a thread of this process. numba's compiler is mostly Python and holds the GIL, so a compile
 thread slows the planning beside it by about the compile's length; a child process runs on another core. One
-child runs at a time, the most urgent group first (``priority``; the clearance kernel before the IK kernels):
-two at once would share the one free core of a two-core machine and both arrive late. At exit the process
-waits for the running child and compiles the queued groups, so that one run leaves a warm cache behind.
+child runs at a time, the most urgent group first (``priority``; the clearance kernels before the IK
+kernels): two at once would share the one free core of a two-core machine and both arrive late. When no core
+is spare beside this process, the children wait (:func:`_spare_core`): until exit, or ``DEFER_SECONDS`` into a
+longer run. At exit the process waits for the running child and compiles the queued groups, so that one run
+leaves a warm cache behind.
 
 A kernel is compiled for one signature: an explicit one given at construction (then further compiles are
 disabled, so a call with other argument types raises ``TypeError`` instead of stalling for the compiler),
@@ -98,6 +100,10 @@ class CompileProcess:
         with _QUEUE_LOCK:
             if self._proc is None and not self._queued and not self._failed:
                 self._queued = True
+                if _STATE["first_queued"] is None:
+                    _STATE["first_queued"] = time.monotonic()
+                    _STATE["defer"] = not _spare_core()
+                    atexit.register(_drain)
                 _QUEUE.append(self)
                 _advance()
             return not self._failed
@@ -135,6 +141,8 @@ class CompileProcess:
 
     def wait(self) -> None:
         """Wait for the child (starting it after those queued before it), if it was queued."""
+        with _QUEUE_LOCK:
+            _STATE["defer"] = False  # a caller waiting wants the kernel now
         while True:
             with _QUEUE_LOCK:
                 _advance()
@@ -151,26 +159,48 @@ class CompileProcess:
 _QUEUE: list[CompileProcess] = []
 _RUNNING: list[CompileProcess | None] = [None]
 _QUEUE_LOCK = threading.RLock()
+#: When the first group was queued, and whether its children wait (see _spare_core); under _QUEUE_LOCK.
+_STATE: dict = {"first_queued": None, "defer": False}
+#: Seconds a process runs on the references before its compile children start, when no core is spare.
+DEFER_SECONDS = 10.0
+
+
+def _spare_core() -> bool:
+    """Whether a core is idle beside this process (cores available minus the load average >= 1).
+
+    If not (a two-core machine, or one loaded by other work), a compile child would take its CPU from this
+    process: the compile (10-20 s of CPU for all kernels) cannot end within a typical planning run (1-5 s),
+    and the run would only get slower, by a third on this project's two-core test machine. Its children then
+    start at exit, or after DEFER_SECONDS for a longer-running process (where the kernels pay off)."""
+    try:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        return cores - os.getloadavg()[0] >= 1.0
+    except (OSError, AttributeError):  # no load average (Windows): assume a loaded machine
+        return False
 
 
 def _advance() -> None:
-    """Start the most urgent queued group if no child runs (with _QUEUE_LOCK held)."""
+    """Start the most urgent queued group if no child runs and none is deferred (with _QUEUE_LOCK held)."""
     running = _RUNNING[0]
     if running is not None and running._proc is not None and running._proc.poll() is None:
         return
+    if _STATE["defer"]:
+        if time.monotonic() - _STATE["first_queued"] < DEFER_SECONDS:
+            return
+        _STATE["defer"] = False
     while _QUEUE:
         nxt = min(_QUEUE, key=lambda g: g.priority)  # min keeps the earliest of equal priority
         _QUEUE.remove(nxt)
         nxt._queued = False
         if nxt._spawn():
-            if _RUNNING[0] is None and running is None:
-                atexit.register(_drain)
             _RUNNING[0] = nxt
             return
 
 
 def _drain() -> None:
     """At exit: wait for the running child, then run the queued ones, so that the cache is left warm."""
+    with _QUEUE_LOCK:
+        _STATE["defer"] = False
     while True:
         with _QUEUE_LOCK:
             _advance()

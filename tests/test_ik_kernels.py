@@ -237,6 +237,8 @@ def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
     monkeypatch.setattr(_jit, "_QUEUE", [])
     monkeypatch.setattr(_jit, "_RUNNING", [None])
     monkeypatch.setattr(_jit.atexit, "register", lambda fn: None)
+    monkeypatch.setattr(_jit, "_STATE", {"first_queued": None, "defer": False})
+    monkeypatch.setattr(_jit, "_spare_core", lambda: True)
     first = _jit.CompileProcess("first", (), priority=1)
     late = _jit.CompileProcess("late", (), priority=1)
     urgent = _jit.CompileProcess("urgent", (), priority=0)
@@ -249,3 +251,46 @@ def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
     assert started == ["first", "urgent"]
     late.wait()
     assert started == ["first", "urgent", "late"] and late.finished()
+
+
+def test_compile_children_wait_when_no_core_is_spare(monkeypatch):
+    """No spare core: the child starts only after DEFER_SECONDS (or at once for a caller that waits)."""
+    from taccs import _jit
+
+    class FakeProc:
+        returncode = None
+
+        def poll(self):
+            return self.returncode
+
+        def wait(self):
+            self.returncode = 0
+            return 0
+
+    started = []
+
+    def fake_spawn(self):
+        self._proc = FakeProc()
+        started.append(self.module)
+        return True
+
+    clock = [100.0]
+    monkeypatch.setattr(_jit.CompileProcess, "_spawn", fake_spawn)
+    monkeypatch.setattr(_jit, "_QUEUE", [])
+    monkeypatch.setattr(_jit, "_RUNNING", [None])
+    monkeypatch.setattr(_jit.atexit, "register", lambda fn: None)
+    monkeypatch.setattr(_jit, "_STATE", {"first_queued": None, "defer": False})
+    monkeypatch.setattr(_jit, "_spare_core", lambda: False)
+    monkeypatch.setattr(_jit.time, "monotonic", lambda: clock[0])
+    group = _jit.CompileProcess("group", ())
+    assert group.start() and started == []
+    clock[0] += _jit.DEFER_SECONDS / 2
+    assert not group.finished() and started == []
+    clock[0] += _jit.DEFER_SECONDS
+    assert not group.finished() and started == ["group"]
+    other = _jit.CompileProcess("other", ())
+    monkeypatch.setattr(_jit, "_STATE", {"first_queued": None, "defer": False})
+    monkeypatch.setattr(_jit, "_RUNNING", [None])
+    assert other.start() and started == ["group"]
+    other.wait()
+    assert started == ["group", "other"]
