@@ -24,7 +24,8 @@ _SIGNATURES = {
 
 #: On a cold numba cache the four kernels compile together in one child process (about 5 s of CPU on
 #: another core), not in a thread that would hold this process's GIL for that long while the planning runs;
-#: after the clearance kernels' children (priorities 0, 1): the references serve the planner's IK almost as fast.
+#: after the clearance kernels' children (priorities 0, 1): the references serve the planner's IK almost as
+#: fast.
 _PROCESS = CompileProcess(_MODULE, tuple(_SIGNATURES.items()), priority=2)
 
 #: One arm, one pose: (T (4, 4), P, out (8, 6)) -> k solutions in out[:k], or -1 for a bad pose. The
