@@ -177,3 +177,94 @@ def test_quartic_roots():
     got = K.quartic_roots(coef)
     err = np.abs(got[:, :, None] - roots[:, None, :]).min(axis=1).max(axis=1)
     assert np.percentile(err, 99) < 1e-9
+
+
+# ------------------------------------------------------------------- the compiled clearance kernel's plumbing
+def _case1_model():
+    from taccs.case import load_case
+
+    return load_case("case1").clearance_model
+
+
+def test_clearance_signature_matches_the_tables():
+    """The explicit signature the child process compiles is that of the model's real arguments."""
+    import numba
+
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    n = 3
+    out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+    args = (np.zeros((n, 12)), 1.0, *model._tables, *out, np.empty((n, 3)))
+    names = [name for name, _ in _kernel_choice.ARG_TYPES]
+    sig_types = numba.core.sigutils.normalize_signature(_kernel_choice.SIGNATURE)[0]
+    assert len(args) == len(sig_types)
+    for name, arg, expected in zip(names, args, sig_types, strict=True):
+        assert numba.typeof(arg) == expected, name
+
+
+def test_kernel_arriving_during_a_batch_changes_nothing(monkeypatch):
+    """On a cold cache the numpy pipeline serves chunk by chunk until the kernel is ready; a batch served
+    partly by each equals the reference."""
+    from taccs.collision import _kernel_choice, clearance
+
+    model = _case1_model()
+    compiled = _kernel_choice.wait_compiled()
+    assert compiled is not None
+    calls = []
+
+    def arrives_late():
+        calls.append(1)
+        return compiled if len(calls) > 2 else None
+
+    monkeypatch.setattr(_kernel_choice, "kernel", arrives_late)
+    monkeypatch.setattr(_kernel_choice, "screen_kernel", lambda: None)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-np.pi, np.pi, (3 * clearance._CHUNK + 7, 12))
+    mixed, ref = model.distance_batch(q), model.reference_batch(q)
+    assert len(calls) == 3
+    np.testing.assert_allclose(mixed.distance, ref.distance, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(mixed.capped, ref.capped)
+
+
+def test_screen_kernel_with_numpy_for_the_rest_equals_the_reference(monkeypatch):
+    """While the full kernel compiles, the screen kernel decides the configurations in collision or beyond
+    the cap and the numpy pipeline the rest: the same results as the reference."""
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    screen = _kernel_choice._SCREEN.wait()
+    assert screen is not None
+    monkeypatch.setattr(_kernel_choice, "kernel", lambda: None)
+    monkeypatch.setattr(_kernel_choice, "screen_kernel", lambda: screen)
+    rng = np.random.default_rng(6)
+    q = rng.uniform(-np.pi, np.pi, (500, 12))
+    for cap in (None, 0.05):
+        mixed, ref = model.distance_batch(q, cap), model.reference_batch(q, cap)
+        _, decided = model._screened_batch(screen, q, np.inf if cap is None else cap)
+        assert 0.2 < decided.mean() < 1.0  # both paths are exercised
+        np.testing.assert_allclose(mixed.distance, ref.distance, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(mixed.lower_bound, ref.lower_bound, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(mixed.capped, ref.capped)
+        np.testing.assert_array_equal(mixed.part[decided], ref.part[decided])
+
+
+def test_single_configuration_path_equals_the_batch():
+    """ClearanceModel.distance calls the compiled kernel directly: the same result as a batch of one."""
+    from taccs.collision import _kernel_choice
+
+    model = _case1_model()
+    assert _kernel_choice.wait_compiled() is not None
+    rng = np.random.default_rng(8)
+    for q in rng.uniform(-np.pi, np.pi, (60, 12)):
+        for cap in (None, 0.05):
+            one, batch = model.distance(q, cap), model.distance_batch(q[None], cap)[0]
+            assert (one.distance, one.lower_bound, one.pair, one.capped) == (
+                batch.distance,
+                batch.lower_bound,
+                batch.pair,
+                batch.capped,
+            )
+            np.testing.assert_array_equal(one.point_robot, batch.point_robot)
+            np.testing.assert_array_equal(one.point_obstacle, batch.point_obstacle)

@@ -35,6 +35,7 @@ and true distance > U >= lower_bound, so neither result changes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -167,6 +168,12 @@ class ClearanceModel:
         self.p_half = np.array(
             [p.size / 2 if p.kind == "box" else [p.radius, p.radius, p.length / 2] for p in env.parts]
         )
+        # Squared radius of each part's bounding sphere about its centre, with a margin for round-off (the
+        # compiled kernel's containment test skips obstacle vertices outside it).
+        corner = np.where(
+            self.p_is_box, np.linalg.norm(self.p_half, axis=1), np.hypot(self.p_half[:, 0], self.p_half[:, 2])
+        )
+        self.p_rad2 = (corner * (1.0 + 1e-9) + 1e-12) ** 2
         # Obstacles: face ranges, vertex ranges, an interior point from which to cast rays.
         self.o_fstart, self.o_fcount = _ranges(sc.face_obstacle, n_obs)
         self.o_vstart, self.o_vcount = _ranges(sc.vertex_obstacle, n_obs)
@@ -198,7 +205,8 @@ class ClearanceModel:
         # The same tables in the argument order of the compiled kernel (taccs.collision._compiled).
         order = np.argsort(env.face_part, kind="stable")
         self._tables = tuple(
-            np.ascontiguousarray(a)
+            # integer tables as intp: the kernel's explicit signature (taccs.collision._kernel_choice)
+            np.ascontiguousarray(a, dtype=np.intp if a.dtype.kind in "iu" else None)
             for a in (
                 *env.robot._poe_tables,
                 env.part_n_moving,
@@ -210,6 +218,7 @@ class ClearanceModel:
                 self.p_is_box,
                 self.p_n_int.astype(np.intp),
                 self.p_half,
+                self.p_rad2,
                 self.ap_p,
                 self.ap_o,
                 self.ap_radii,
@@ -242,6 +251,9 @@ class ClearanceModel:
                 self.f_k,
             )
         )
+        # Start getting the compiled kernel now (a cache load, or on a cold cache a compile in a child
+        # process), so that it is ready as early as possible.
+        _kernel_choice.start()
 
     @classmethod
     def for_problem(cls, robot, problem) -> ClearanceModel:
@@ -262,7 +274,19 @@ class ClearanceModel:
         q = np.asarray(q12, dtype=float)
         if q.shape != (N_JOINTS,):
             raise ValueError(f"q12 must have shape ({N_JOINTS},), got {q.shape}")
-        return self.distance_batch(q[None], cap)[0]
+        kernel = _kernel_choice.kernel()
+        # The compiled kernel directly (a planner calls this in loops: the batch path's checks and
+        # containers cost about a third of the kernel's time); anything unusual goes the batch way.
+        if kernel is None or not math.isfinite(q.sum()) or (cap is not None and not cap > 0):
+            return self.distance_batch(q[None], cap)[0]
+        c = math.inf if cap is None else float(cap)
+        dist, lower, part, obst = np.empty(1), np.empty(1), np.empty(1, np.intp), np.empty(1, np.intp)
+        xr, yo = np.empty((1, 3)), np.empty((1, 3))
+        q1 = np.ascontiguousarray(q).reshape(1, N_JOINTS)
+        kernel(q1, c, *self._tables, dist, lower, part, obst, xr, yo)
+        d, pi = float(dist[0]), int(part[0])
+        pair = None if pi < 0 else (self.part_names[pi], self.obstacle_names[int(obst[0])])
+        return ClearanceResult(d, float(lower[0]), pair, xr[0], yo[0], d >= c)
 
     def reference_batch(self, q: ArrayLike, cap: float | None = None) -> ClearanceBatch:
         """:meth:`distance_batch` by the numpy pipeline (:mod:`taccs.collision._pipeline`), the reference
@@ -289,21 +313,71 @@ class ClearanceModel:
         if cap is not None and not cap > 0:
             raise ValueError(f"cap must be > 0 (m) or None, got {cap!r}")
         cap = np.inf if cap is None else float(cap)
-        if _compiled:
-            n = q.shape[0]
-            out = (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
-            args = (np.ascontiguousarray(q), cap, *self._tables, *out, np.empty((n, 3)))
-            kernel = _kernel_choice.kernel(args)
+        if not _compiled:
+            return self._reference_chunks(q, cap)
+        return self._fastest(q, cap)
+
+    def _fastest(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
+        """The compiled kernel if it is ready. Else (a cold cache, while it compiles) the screen kernel if it
+        is, for the configurations it decides, and the numpy pipeline for the rest, chunk by chunk, until the
+        kernel is ready; all give the same results to round-off."""
+        kernel = _kernel_choice.kernel()
+        if kernel is not None:
+            return self._compiled_batch(kernel, q, cap)
+        screen = _kernel_choice.screen_kernel()
+        if screen is not None:
+            res, decided = self._screened_batch(screen, q, cap)
+            rest = np.flatnonzero(~decided)
+            if len(rest):
+                sub = self._numpy_until_compiled(q[rest], cap)
+                for f in _BATCH_ARRAYS:
+                    getattr(res, f)[rest] = getattr(sub, f)
+            return res
+        return self._numpy_until_compiled(q, cap)
+
+    def _numpy_until_compiled(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
+        done = []
+        start = 0
+        while True:
+            done.append(_evaluate(self, q[start : start + _CHUNK], cap))
+            start += _CHUNK
+            if start >= len(q):
+                break
+            kernel = _kernel_choice.kernel()
             if kernel is not None:
-                kernel(*args)
-                dist, lower, part, obst, xr, yo = args[-6:]
-                return ClearanceBatch(
-                    dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
-                )
+                done.append(self._compiled_batch(kernel, q[start:], cap))
+                break
+        return done[0] if len(done) == 1 else self._concat(done)
+
+    def _outputs(self, n: int) -> tuple[NDArray, ...]:
+        return (np.empty(n), np.empty(n), np.empty(n, np.intp), np.empty(n, np.intp), np.empty((n, 3)))
+
+    def _screened_batch(self, screen, q: NDArray[np.float64], cap: float):  # noqa: ANN001, ANN202
+        n = q.shape[0]
+        out, yo, decided = self._outputs(n), np.empty((n, 3)), np.zeros(n, dtype=bool)
+        screen(np.ascontiguousarray(q), cap, *self._tables, *out, yo, decided)
+        dist, lower, part, obst, xr = out
+        res = ClearanceBatch(
+            dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
+        )
+        return res, decided
+
+    def _compiled_batch(self, kernel, q: NDArray[np.float64], cap: float) -> ClearanceBatch:  # noqa: ANN001
+        n = q.shape[0]
+        out, yo = self._outputs(n), np.empty((n, 3))
+        kernel(np.ascontiguousarray(q), cap, *self._tables, *out, yo)
+        dist, lower, part, obst, xr = out
+        return ClearanceBatch(
+            dist, lower, part, obst, xr, yo, dist >= cap, self.part_names, self.obstacle_names
+        )
+
+    def _reference_chunks(self, q: NDArray[np.float64], cap: float) -> ClearanceBatch:
         if len(q) <= _CHUNK:
             return _evaluate(self, q, cap)
         # Chunks keep the working arrays in cache; the results are the same.
-        parts = [_evaluate(self, q[i : i + _CHUNK], cap) for i in range(0, len(q), _CHUNK)]
+        return self._concat([_evaluate(self, q[i : i + _CHUNK], cap) for i in range(0, len(q), _CHUNK)])
+
+    def _concat(self, parts: list[ClearanceBatch]) -> ClearanceBatch:
         return ClearanceBatch(
             *(np.concatenate([getattr(b, f) for b in parts]) for f in _BATCH_ARRAYS),
             self.part_names,
