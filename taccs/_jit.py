@@ -197,10 +197,34 @@ def _advance() -> None:
             return
 
 
+def abandon() -> None:
+    """Stop the running compile child and drop the queued ones: an interrupted run exits at once (the cache
+    stays cold, and a later run compiles again)."""
+    with _QUEUE_LOCK:
+        _QUEUE.clear()
+        running = _RUNNING[0]
+        proc = running._proc if running is not None else None
+    if proc is not None and proc.poll() is None:
+        proc.terminate()
+        proc.wait()
+
+
 def _drain() -> None:
     """At exit: wait for the running child, then run the queued ones, so that the cache is left warm."""
     with _QUEUE_LOCK:
         _STATE["defer"] = False
+        running = _RUNNING[0]
+        busy = bool(_QUEUE) or (
+            running is not None and running._proc is not None and running._proc.poll() is None
+        )
+    if busy:
+        # Without a word the process would seem to hang after its output.
+        print(
+            "taccs: compiling the numba kernels once for this machine (up to a minute; later runs start "
+            "at once)",
+            file=sys.stderr,
+            flush=True,
+        )
     while True:
         with _QUEUE_LOCK:
             _advance()

@@ -340,7 +340,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         commands = {"plan": _cmd_plan, "replay": _cmd_replay, "show": _cmd_show, "campaign": main_from_args}
         return commands[args.command](args)
     except KeyboardInterrupt:
-        # Output files are written atomically, so nothing partial is left behind.
+        # Output files are written atomically, so nothing partial is left behind; a kernel compile still
+        # running in the background is stopped rather than waited for.
+        from taccs import _jit
+
+        _jit.abandon()
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except PlanningError as exc:

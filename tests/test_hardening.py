@@ -171,8 +171,8 @@ def test_malformed_campaign_specs_give_one_line_errors(name: str, field: str | N
 def test_ctrl_c_prints_interrupted_and_leaves_no_file(tmp_path: Path) -> None:
     out = tmp_path / "plan.json"
     proc = subprocess.Popen(
-        # A plan that takes seconds (case 1 may finish before the signal arrives).
-        [sys.executable, "-m", "taccs.cli", "plan", "sceneA_blocked_sweep", "--method", "single"]
+        # A plan of many seconds (case 1 and scene A may finish before the signal arrives).
+        [sys.executable, "-m", "taccs.cli", "plan", "sceneC_under_shelf", "--method", "single"]
         + ["--json", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -23,6 +23,7 @@ from scipy.stats import qmc
 from taccs.description.joints import ARM1, ARM2, N_JOINTS
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_pose
+from taccs.planning.joint_space import full_angle_range
 from taccs.planning.refine import objective_value
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, SearchSettings
@@ -45,6 +46,8 @@ __all__ = [
 
 #: Branch slots of one arm's analytic IK.
 N_ARM_BRANCHES = 8
+#: Fraction of the screen's poses on faces of the bounds box (:func:`sample_poses`).
+_FACE_SAMPLES = 0.25
 #: The scan's batches grow to this many candidates (more would check far past the last start needed).
 _SCAN_BATCH = 1024
 #: A branch pair that has one start is screened this much deeper (poses in objective order) for more.
@@ -89,10 +92,23 @@ class Start:
     pose: NDArray[np.float64]
 
 
-def sample_poses(bounds: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-    """``n`` frame-2 poses spread over the bounds box (a scrambled Sobol sequence), shape (n, 6)."""
+def sample_poses(
+    bounds: NDArray[np.float64], n: int, rng: np.random.Generator, faces: float = 0.0
+) -> NDArray[np.float64]:
+    """``n`` frame-2 poses spread over the bounds box (a scrambled Sobol sequence), shape (n, 6).
+
+    ``faces``: this fraction of them is moved onto faces of the box, each coordinate independently to its
+    lower bound, its upper bound or left as it is (one third each; angles whose bounds span the whole circle
+    are left). Optima sit on the box's faces and corners, which uniform samples in six dimensions rarely
+    come near.
+    """
     sobol = qmc.Sobol(d=bounds.shape[0], scramble=True, seed=rng)
     u = sobol.random(n)
+    k = int(round(faces * n))
+    if k:
+        snap = rng.integers(0, 3, size=(k, bounds.shape[0]))
+        snap[:, 3:][:, full_angle_range(bounds[3:])] = 0
+        u[n - k :] = np.where(snap == 1, 0.0, np.where(snap == 2, 1.0, u[n - k :]))
     return bounds[:, 0] + u * (bounds[:, 1] - bounds[:, 0])
 
 
@@ -229,7 +245,7 @@ def screen_starts(
     target passes); for each branch pair, its targets are checked in increasing objective order until
     ``search.starts_per_branch`` distinct clear ones are found, for the ``search.starts`` best branch pairs.
     """
-    poses = sample_poses(ws.problem.bounds, search.samples, rng)
+    poses = sample_poses(ws.problem.bounds, search.samples, rng, faces=_FACE_SAMPLES)
     while True:
         table = branch_table(ws, poses)
         values = combo_values(ws, table, objective, kind).reshape(len(poses), -1)
@@ -238,7 +254,7 @@ def screen_starts(
             n_ik = int((table.ok1[:, :, None] & table.ok2[:, None, :]).sum())
             return Screen(starts, len(poses), n_ik, int(np.isfinite(values).sum()))
         more = min(len(poses), search.max_samples - len(poses))
-        poses = np.vstack([poses, sample_poses(ws.problem.bounds, more, rng)])
+        poses = np.vstack([poses, sample_poses(ws.problem.bounds, more, rng, faces=_FACE_SAMPLES)])
 
 
 def _starts_of(
@@ -306,6 +322,12 @@ def _starts_of(
             continue
         col = values[:, c]
         rows = np.flatnonzero(np.isfinite(col) & (col > flat[order[position - 1]]))
+        # Only candidates away from the pair's starts count (a region that is not the first start's may be
+        # the one that leads to the optimum where obstacles decide it).
+        away = np.all(
+            [np.max(np.abs(table.poses[rows] - table.poses[k]) / span, axis=1) > 0.1 for k in kept], 0
+        )
+        rows = rows[away]
         rows = rows[np.argsort(col[rows], kind="stable")][:depth]
         rest_rows.append(rows)
         rest_cols.append(np.full(rows.size, c))
