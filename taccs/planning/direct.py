@@ -140,7 +140,9 @@ def certified_best(
         if any(np.allclose(r.q, q, atol=1e-9) for q in seen):
             continue
         seen.append(r.q)
-        cert, r = _certify_or_repair(ws, config, r, kind)
+        # A start's own motion was screened at a few samples only (a bi-layer swarm's, at its target alone):
+        # if it fails, its refinements are in the queue; repairing it would be a costly refinement more.
+        cert, r = _certify_or_repair(ws, config, r, kind, repair=what != "start")
         if cert.ok:
             # Hops explore the boundary of the feasible set; when the clearance costs nothing (the certified
             # value is the lowest kinematic optimum found) they cannot lead lower.
@@ -205,11 +207,13 @@ def _hop(
     return best, cert
 
 
-def _certify_or_repair(ws: Workspace, config: PlannerConfig, r: Refined, kind: str) -> tuple:
+def _certify_or_repair(
+    ws: Workspace, config: PlannerConfig, r: Refined, kind: str, repair: bool = True
+) -> tuple:
     motion = Motion.two_arm(ws.problem.q_start, r.q, *r.times)
     cert = certify_motion(ws, motion, config.certification)
     rows: set[tuple[int, float, int]] = set()
-    for _ in range(_RECERTIFY_ROUNDS):
+    for _ in range(_RECERTIFY_ROUNDS if repair else 0):
         if cert.ok or cert.constraint != "clearance":
             break
         logger.debug("%.6f not certified (%s): repaired", r.value, cert.reason)
