@@ -259,43 +259,72 @@ VIAPOINT_PLANNERS = ("bitstar", "rrtstar", "informedrrtstar")
 
 @dataclass(frozen=True)
 class ViaPointSettings:
-    """Motions through via-points (:mod:`taccs.planning.viapoints`).
+    """Motions through via-points (:mod:`taccs.planning.viapoints`; docs/decisions.md, Motions through
+    via-points).
 
     Attributes:
         targets: the best this many targets (clear at the target and the hand-over) get a path search.
         target_samples: frame-2 poses screened for those targets.
-        feasibility_time: RRT-Connect's budget per arm and target [s].
-        optimize_time: the optimal planner's budget per arm and target after a first path [s] (0: none).
+        feasibility_time: RRT-Connect's wall-time budget per arm and run [s] (it stops at its first path).
+        restarts: further seeded RRT-Connect runs per arm and target; the lowest F after shortening is kept.
+        optimize_time: the optimal planner's wall-time budget per arm and target after the RRT-Connect
+            runs [s] (0: none, the default; a wall-time budget is not reproducible).
         planner: the optimal planner, one of :data:`VIAPOINT_PLANNERS` (path-length objective).
-        range: longest edge the planners add at once [rad] (short edges are certified cheaply, long ones
-            fail often in clutter).
-        edge_samples: samples an edge's certificate starts from (it bisects where needed).
-        straight: also run the default method (its refined straight motions, one screen round; slow where
-            every straight motion is blocked) and return the better; the screened targets' own straight
-            motions are always tried first.
+        range: longest edge the planners add at once [rad].
+        box_margin: the RRT-Connect runs sample the joint box around the arm's start and goal widened by this
+            on each side [rad] (within the joint ranges); one more run over the whole ranges if they fail.
+        edge_samples: least samples an edge's certificate starts from.
+        edge_step: an edge's certificate starts from samples between which no robot point moves more than
+            this [m] (all evaluated in one batched call; it bisects where needed).
+        shortcut_iterations: random partial shortcuts tried per path
+            (:mod:`taccs.planning.viapoints.shortcut`).
+        time_budget: no new target's path search starts after this wall time of the method [s].
+        straight: when the default method's straight motion competes: ``"auto"`` (only when the target screen
+            saw a straight motion clear at its samples), ``"always"`` or ``"never"``.
     """
 
-    targets: int = 4
-    target_samples: int = 2048
-    feasibility_time: float = 2.0
-    optimize_time: float = 0.3
+    targets: int = 3
+    target_samples: int = 1024
+    feasibility_time: float = 0.75
+    restarts: int = 1
+    optimize_time: float = 0.0
     planner: str = "bitstar"
     range: float = 0.5
-    edge_samples: int = 5
-    straight: bool = False
+    box_margin: float = 2.0
+    edge_samples: int = 3
+    edge_step: float = 0.05
+    shortcut_iterations: int = 150
+    time_budget: float = 4.0
+    straight: str = "auto"
 
     def __post_init__(self) -> None:
+        if isinstance(self.straight, bool):  # plans written before "auto" recorded a bool
+            object.__setattr__(self, "straight", "always" if self.straight else "never")
         _check("ViaPointSettings", "targets", self.targets, 1, integer=True)
         _check("ViaPointSettings", "target_samples", self.target_samples, 1, integer=True)
         _check("ViaPointSettings", "feasibility_time", self.feasibility_time, 0.0, strict=True)
+        _check("ViaPointSettings", "restarts", self.restarts, 0, integer=True)
         _check("ViaPointSettings", "optimize_time", self.optimize_time, 0.0)
         _check("ViaPointSettings", "range", self.range, 0.0, strict=True)
+        _check("ViaPointSettings", "box_margin", self.box_margin, 0.0)
         _check("ViaPointSettings", "edge_samples", self.edge_samples, 2, integer=True)
+        _check("ViaPointSettings", "edge_step", self.edge_step, 0.0, strict=True)
+        _check("ViaPointSettings", "shortcut_iterations", self.shortcut_iterations, 0, integer=True)
+        _check("ViaPointSettings", "time_budget", self.time_budget, 0.0, strict=True)
         if self.planner not in VIAPOINT_PLANNERS:
             raise ValueError(
                 f"ViaPointSettings.planner must be one of {', '.join(VIAPOINT_PLANNERS)}, "
                 f"got {self.planner!r}"
             )
+        if self.straight not in VIAPOINT_STRAIGHT:
+            raise ValueError(
+                f"ViaPointSettings.straight must be one of {', '.join(VIAPOINT_STRAIGHT)}, "
+                f"got {self.straight!r}"
+            )
+
+
+#: When the via-point method lets the default method's straight motion compete (ViaPointSettings.straight).
+VIAPOINT_STRAIGHT = ("auto", "always", "never")
 
 
 def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
