@@ -6,9 +6,8 @@ rotations within its angle rows) and every IK branch pair within the joint limit
 both straight joint-space motions (arm 1, then arm 2) keep the exact Coal clearance >= the threshold and no
 self-contact at samples at most ``--step`` of the largest joint stroke apart (the check of
 ``scripts/best_known.py``: a coarse screen, then the full check of the survivors). Prints and writes
-(``--out``) the fractions of poses with IK, of candidates (pose x branch pair) free, and of poses with at
-least one free
-branch pair.
+(``--out``) the fractions of poses with IK, of candidates (pose x branch pair) clear at the target (Coal, the
+target configuration only) and free, and of poses with at least one free branch pair.
 
 Example::
 
@@ -45,10 +44,12 @@ def free_fraction(search: bk.Search, n_poses: int, step: float, max_candidates: 
     if n_cand > max_candidates:
         pick = np.sort(search.rng.choice(n_cand, max_candidates, replace=False))
     free = np.zeros(len(pick), dtype=bool)
+    clear = np.zeros(len(pick), dtype=bool)
     t = time.perf_counter()
     for k, i in enumerate(pick):
         qc = q[pose_idx[i], branch[i]]
-        if search.screen(qc, True):
+        clear[k] = search.screen(qc, False)
+        if clear[k] and search.screen(qc, True):
             free[k] = bk.verify(search.em, lim, qc, step, True).ok
         if k and k % 2000 == 0:
             bk.log(
@@ -61,6 +62,7 @@ def free_fraction(search: bk.Search, n_poses: int, step: float, max_candidates: 
         "poses_with_ik": int(within.any(axis=1).sum()),
         "candidates": int(n_cand),
         "candidates_checked": int(len(pick)),
+        "candidates_clear_at_target": int(clear.sum()),
         "candidates_free": int(free.sum()),
         "fraction_candidates_free": float(free.mean()) if len(pick) else 0.0,
         "fraction_poses_with_a_free_candidate": float(len(free_poses) / max(len(checked_poses), 1)),
@@ -110,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{case.name}: {frac['poses_with_ik']}/{frac['poses']} poses with IK, "
             f"{frac['candidates_free']}/{frac['candidates_checked']} candidates free "
+            f"({frac['candidates_clear_at_target']} clear at the target) "
             f"({frac['fraction_candidates_free']:.3%}), poses with a free candidate "
             f"{frac['fraction_poses_with_a_free_candidate']:.3%} ({frac['wall_time_s']:.0f} s)"
         )

@@ -265,8 +265,11 @@ class ViaPointSettings:
     Attributes:
         targets: the best this many targets (clear at the target and the hand-over) get a path search.
         target_samples: frame-2 poses screened for those targets.
-        feasibility_time: RRT-Connect's wall-time budget per arm and run [s] (it stops at its first path).
-        restarts: further seeded RRT-Connect runs per arm and target; the lowest F after shortening is kept.
+        runs: RRT-Connect runs per arm and target until it has a path (each seeded, with its own budget).
+        run_checks: an RRT-Connect run's budget in state and edge checks (work, not wall time: reproducible).
+        feasibility_time: a run's wall-time cap [s] (a safety; runs stop at their first path).
+        restarts: further runs per arm and target once it has a path; the lowest F after shortening is kept.
+        extra_runs: once a whole motion is found, at most this many more runs in all (over the targets).
         optimize_time: the optimal planner's wall-time budget per arm and target after the RRT-Connect
             runs [s] (0: none, the default; a wall-time budget is not reproducible).
         planner: the optimal planner, one of :data:`VIAPOINT_PLANNERS` (path-length objective).
@@ -278,15 +281,19 @@ class ViaPointSettings:
             this [m] (all evaluated in one batched call; it bisects where needed).
         shortcut_iterations: random partial shortcuts tried per path
             (:mod:`taccs.planning.viapoints.shortcut`).
-        time_budget: no new target's path search starts after this wall time of the method [s].
+        time_budget: no OMPL run starts after this wall time of the method [s] (a safety cap; results are
+            reproducible when it does not bind).
         straight: when the default method's straight motion competes: ``"auto"`` (only when the target screen
             saw a straight motion clear at its samples), ``"always"`` or ``"never"``.
     """
 
     targets: int = 3
     target_samples: int = 1024
-    feasibility_time: float = 0.75
+    runs: int = 4
+    run_checks: int = 2000
+    feasibility_time: float = 5.0
     restarts: int = 1
+    extra_runs: int = 3
     optimize_time: float = 0.0
     planner: str = "bitstar"
     range: float = 0.5
@@ -294,7 +301,7 @@ class ViaPointSettings:
     edge_samples: int = 3
     edge_step: float = 0.05
     shortcut_iterations: int = 150
-    time_budget: float = 4.0
+    time_budget: float = 20.0
     straight: str = "auto"
 
     def __post_init__(self) -> None:
@@ -304,6 +311,9 @@ class ViaPointSettings:
         _check("ViaPointSettings", "target_samples", self.target_samples, 1, integer=True)
         _check("ViaPointSettings", "feasibility_time", self.feasibility_time, 0.0, strict=True)
         _check("ViaPointSettings", "restarts", self.restarts, 0, integer=True)
+        _check("ViaPointSettings", "runs", self.runs, 1, integer=True)
+        _check("ViaPointSettings", "extra_runs", self.extra_runs, 0, integer=True)
+        _check("ViaPointSettings", "run_checks", self.run_checks, 1, integer=True)
         _check("ViaPointSettings", "optimize_time", self.optimize_time, 0.0)
         _check("ViaPointSettings", "range", self.range, 0.0, strict=True)
         _check("ViaPointSettings", "box_margin", self.box_margin, 0.0)

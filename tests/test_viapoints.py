@@ -19,7 +19,7 @@ from taccs.planning.workspace import Workspace
 from taccs.settings import ViaPointSettings
 from taccs.trajectory.motion import Motion, Segment, TimedSegment
 
-SCENE = CONFIGS_DIR / "scenes" / "viapoint_canopy.yaml"
+SCENE = CONFIGS_DIR / "scenes" / "viapoint_deck.yaml"
 V = np.full(12, np.radians(120.0))
 A = np.full(12, np.radians(200.0))
 
@@ -89,20 +89,18 @@ def workspace(scene) -> Workspace:
 
 
 def _config(scene, **changes):
-    changes = {"targets": 1, **changes}
-    vs = dataclasses.replace(ViaPointSettings(), optimize_time=0.0, **changes)
+    vs = dataclasses.replace(ViaPointSettings(), **changes)
     return scene.planner_config.replace(viapoints=vs)
 
 
 @pytest.fixture(scope="module")
 def plan(scene, workspace) -> Plan:
-    return plan_problem(
-        workspace, _config(scene, feasibility_time=6.0, targets=3), "viapoints", seed=0, case_path=scene.path
-    )
+    return plan_problem(workspace, _config(scene), "viapoints", seed=0, case_path=scene.path)
 
 
 def test_scene_has_no_free_straight_motion(scene, workspace) -> None:
-    # The default method's screen finds no target with sampled-clear straight motions (the scene's claim).
+    # One round of the default method's screen finds no target with sampled-clear straight motions (the
+    # scene's claim; its file says how it was shown with Coal and the full default method).
     cfg = scene.planner_config
     cfg = cfg.replace(search=dataclasses.replace(cfg.search, samples=1024, max_samples=1024))
     with pytest.raises(PlanningError) as err:
@@ -137,6 +135,42 @@ def test_viapoint_plan_is_safe_and_within_limits(scene, plan) -> None:
     assert plan.path_length == pytest.approx(path) and plan.F == pytest.approx(plan.T + path)
 
 
+def test_same_seed_same_plan(scene, workspace, plan) -> None:
+    # OMPL is re-seeded before every run and its runs have work budgets, not wall-time ones.
+    again = plan_problem(workspace, _config(scene), "viapoints", seed=0)
+    assert again.F == plan.F
+    np.testing.assert_array_equal(again.via_points, plan.via_points)
+
+
+def test_ompl_reseeding_repeats_a_run() -> None:
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    from taccs.planning.viapoints import seed_ompl
+
+    def run(seed: int) -> np.ndarray:
+        seed_ompl(seed)
+        space = ob.RealVectorStateSpace(2)
+        space.setBounds(-1.0, 1.0)
+        si = ob.SpaceInformation(space)
+        si.setStateValidityChecker(lambda s: s[0] ** 2 + s[1] ** 2 > 0.25)
+        si.setup()
+        start, goal = si.allocState(), si.allocState()
+        start[0], start[1], goal[0], goal[1] = -0.9, 0.0, 0.9, 0.01
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(start, goal)
+        planner = og.RRTConnect(si)
+        planner.setRange(0.1)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        planner.solve(5.0)
+        return np.array([[s[0], s[1]] for s in pdef.getSolutionPath().getStates()])
+
+    a, b, c = run(5), run(5), run(6)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape != c.shape or not np.array_equal(a, c)
+
+
 def test_viapoint_plan_json_round_trip(plan, tmp_path) -> None:
     out = plan.to_json(tmp_path / "vp.json")
     doc = json.loads(out.read_text())
@@ -147,16 +181,39 @@ def test_viapoint_plan_json_round_trip(plan, tmp_path) -> None:
     np.testing.assert_allclose(back.sample(t), plan.sample(t), atol=1e-12)
     # A hand-edited motion that no longer ends at q_target is refused by the limits check.
     doc["motion"]["segments"] = doc["motion"]["segments"][:-1]
-    doc["T_A2"] = doc["T_A2"]
     (tmp_path / "cut.json").write_text(json.dumps(doc))
     with pytest.raises(taccs.PlanFileError) as err:
         load_plan(tmp_path / "cut.json")
     assert err.value.check == "limits"
 
 
+def test_replay_draws_the_via_points(plan, scene, tmp_path) -> None:
+    import base64
+    import re
+
+    import umsgpack
+
+    from taccs.viz.playback import replay
+
+    html = replay(plan.to_dict(), html=tmp_path / "vp.html", case=scene, fps=5.0)
+    text = (tmp_path / "vp.html").read_text()
+    blobs = re.findall(r'_taccsB64\("([A-Za-z0-9+/=]+)"\)', text)
+    paths = {umsgpack.unpackb(base64.b64decode(b)).get("path", "") for b in blobs}
+    markers = {p for p in paths if "/via_points/" in p and p.endswith("frame3")}
+    assert str(html).endswith("vp.html") and len(markers) == plan.via_points.shape[0]
+    assert any(p.endswith("via_points/tool_path") for p in paths)
+
+
 def test_straight_plans_keep_format_1(plan) -> None:
     straight = dataclasses.replace(plan, timed_motion=None)
     assert straight.to_dict()["format"] == FORMAT and "motion" not in straight.to_dict()
+
+
+def test_settings_read_old_plans_and_refuse_unknown_values() -> None:
+    assert ViaPointSettings(straight=False).straight == "never"
+    assert ViaPointSettings(straight=True).straight == "always"
+    with pytest.raises(ValueError, match="straight must be one of"):
+        ViaPointSettings(straight="sometimes")
 
 
 # ----------------------------------------------------------------------------------------- failures
@@ -168,8 +225,7 @@ def test_failure_no_target_clear(scene, workspace) -> None:
 
 
 def test_failure_no_path_within_budget(scene, workspace) -> None:
-    with pytest.raises(PlanningError, match=r"no collision-free path .* time budget \(0.001 s") as err:
-        plan_viapoints(
-            workspace, _config(scene, feasibility_time=1e-3, target_samples=256), np.random.default_rng(0)
-        )
+    cfg = _config(scene, run_checks=1, runs=1, target_samples=256)
+    with pytest.raises(PlanningError, match=r"no collision-free path .* time budget \(up to 1 RRT") as err:
+        plan_viapoints(workspace, cfg, np.random.default_rng(0))
     assert err.value.constraint == "no_path"

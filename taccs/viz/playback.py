@@ -25,7 +25,14 @@ import numpy as np
 from taccs.errors import ViewerError
 from taccs.trajectory.motion import Motion
 from taccs.viz.robot_model import REPO_ROOT, RobotDrawing, file_sha256
-from taccs.viz.scene import Viewer, build_scene, open_viewer, recording_viewer, sample_scene
+from taccs.viz.scene import (
+    Viewer,
+    build_scene,
+    draw_via_points,
+    open_viewer,
+    recording_viewer,
+    sample_scene,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -150,6 +157,17 @@ def plan_motion(plan: Mapping[str, Any], fps: float = DEFAULT_FPS) -> tuple[np.n
     ends = np.cumsum(motion.durations)
     t = np.unique(np.concatenate([np.arange(0.0, total, 1.0 / fps), [t1, total], ends[ends <= total]]))
     return t, motion.sample(np.clip(t, 0.0, motion.duration)).q
+
+
+def via_point_samples(plan: Mapping[str, Any], t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Indices into the times ``t`` of :func:`plan_motion` at the plan's via-points (segment ends but the
+    last), and whether each lies in arm 1's phase (before T_A1); None for a plan with no explicit motion."""
+    motion = plan.get("_motion")
+    if motion is None or len(motion.segments) < 2:
+        return None
+    ends = np.cumsum(motion.durations)[:-1]
+    idx = np.clip(np.searchsorted(t, ends - 1e-9), 0, len(t) - 1)
+    return idx, ends < float(plan["T_A1"]) - 1e-9
 
 
 def _resolve(path_text: str, relative_to: Path | None) -> Path:
@@ -288,6 +306,9 @@ def replay(
     samples = sample_scene(robot, case, t, q)
     vw = _viewer(html, open_server, zmq_url, viewer)
     build_scene(vw.vis, robot, case, samples, fps=fps)
+    via = via_point_samples(plan, t)
+    if via is not None:
+        draw_via_points(vw.vis, samples, *via)
     c = samples.closest
     k = int(np.argmin(c.distance))
     logger.info(

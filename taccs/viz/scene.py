@@ -12,6 +12,9 @@ Scene tree (paths under ``/meshcat/taccs``; each can be hidden from meshcat's co
     frames/target                triad of the target pose of frame 3
     clearance/line               segment between the closest points of the minimum-distance pair,
                                  coloured by :func:`clearance_rgb`
+    via_points/<k>               motions through via-points: a sphere at frame 3 (arm 2's end effector) at
+                                 each via-point, frame 2's too while arm 1 moves (:func:`draw_via_points`)
+    via_points/tool_path         the path frame 3 travels over the sampled motion
 
 Two back ends share this code: a live meshcat server (:func:`open_viewer`), and :class:`RecordingWindow`,
 which keeps the scene in memory and writes a self-contained HTML file with no server at all
@@ -504,6 +507,40 @@ def build_scene(
             with anim.at_frame(vis, float(samples.t[k] * fps)) as frame:
                 pose_all(frame, k, animated=True)
         vis.set_animation(anim, play=play, repetitions=1)
+
+
+#: Via-point markers: sphere radius [m] and colours (frame 3, frame 2, the tool path).
+VIA_MARKER_RADIUS = 0.06
+_VIA_RGB = (1.0, 0.55, 0.0)
+_VIA_FRAME2_RGB = (0.2, 0.45, 1.0)
+_TOOL_PATH_RGB = (1.0, 0.7, 0.2)
+
+
+def draw_via_points(
+    vis: Any, samples: SceneSamples, via_index: np.ndarray, arm1_moves: np.ndarray | None = None
+) -> None:
+    """Mark the via-points of a motion: spheres at frame 3's position at the samples ``via_index`` (k,) and,
+    where ``arm1_moves`` (k,) is True (the via-point lies in arm 1's phase), at frame 2's position too; and
+    the polyline frame 3 travels over all samples. Draws under ``via_points/`` (static: they do not move).
+    """
+    mc = _meshcat()
+    node = vis[ROOT]["via_points"]
+    node.delete()
+    idx = np.asarray(via_index, dtype=int)
+    arm1 = np.zeros(idx.size, bool) if arm1_moves is None else np.asarray(arm1_moves, bool)
+    sphere = mc.geometry.Sphere(VIA_MARKER_RADIUS)
+    move = mc.transformations.translation_matrix
+    for j, k in enumerate(idx):
+        node[f"{j}"]["frame3"].set_object(sphere, mc.geometry.MeshLambertMaterial(color=_hex(_VIA_RGB)))
+        node[f"{j}"]["frame3"].set_transform(move(samples.frames[k, 1, :3, 3]))
+        if arm1[j]:
+            node[f"{j}"]["frame2"].set_object(
+                sphere, mc.geometry.MeshLambertMaterial(color=_hex(_VIA_FRAME2_RGB))
+            )
+            node[f"{j}"]["frame2"].set_transform(move(samples.frames[k, 0, :3, 3]))
+    path = samples.frames[:, 1, :3, 3]
+    if len(path) > 1:
+        node["tool_path"].set_object(_line_object(_segments(path, closed=False), _TOOL_PATH_RGB, mc))
 
 
 def _triad(node: Any, mc: Any) -> None:

@@ -16,7 +16,7 @@ true shapes and timed by the time-optimal rest-to-rest profile. The modules, in 
   via-point motions, failures that say which they were).
 """
 
-from taccs.planning.viapoints.arm_path import ArmPath, plan_arm_path, seed_ompl
+from taccs.planning.viapoints.arm_path import ArmPath, ArmSearch, seed_ompl
 from taccs.planning.viapoints.planner import plan_viapoints
 from taccs.planning.viapoints.targets import TargetScreen, screen_targets
 from taccs.planning.viapoints.timing import timed_motion
@@ -24,7 +24,7 @@ from taccs.planning.viapoints.timing import timed_motion
 __all__ = [
     "ArmPath",
     "TargetScreen",
-    "plan_arm_path",
+    "ArmSearch",
     "plan_viapoints",
     "screen_targets",
     "seed_ompl",

@@ -1,24 +1,30 @@
 """One arm's path in its 6-D joint space with OMPL, the other arm held: RRT-Connect, then shortening for F.
 
-1. If the straight edge is valid (:class:`~taccs.planning.viapoints.checks.ArmChecks`) it is the path.
-2. Otherwise ``restarts`` runs of OMPL's RRT-Connect (single-threaded; it stops at its first path, or at
-   ``feasibility_time`` of wall time), each seeded: OMPL draws every sample from RNG instances seeded from one
-   process-wide generator, which :func:`seed_ompl` re-seeds before the planner and its sampler exist, so a
-   seed gives the same path. Each path is shortened for F (:mod:`~taccs.planning.viapoints.shortcut`) and the
-   lowest F is kept.
-3. Optionally (``optimize_time`` > 0) an asymptotically optimal planner (BIT*, RRT*, Informed RRT*) with the
-   path-length objective within that wall time, shortened the same way. It is off by default: a wall-time
-   budget is not reproducible, and OMPL's objective (Euclidean length) is not F, which counts every vertex
-   as a stop; on the scenes measured the shortened RRT-Connect paths were as good (docs/decisions.md).
-4. The kept path's edges are certified in full (:func:`taccs.planning.certification.certify_motion`: Coal
-   near the threshold, self distance); a path that fails is dropped.
+:class:`ArmSearch` holds one arm's problem (from ``q_from`` to ``q_to``, 12-joint configurations differing in
+that arm only) and runs it in steps, so that the method can share its budget over several targets:
+
+1. On creation: if the straight edge is valid (:class:`~taccs.planning.viapoints.checks.ArmChecks`) and
+   certified, it is the path, and nothing else runs.
+2. Each :meth:`ArmSearch.run` is one OMPL RRT-Connect run (single-threaded; it stops at its first path), in
+   the joint box around start and goal widened by ``box_margin`` (every third run: the whole joint ranges).
+   Its budget is work, not wall time: ``run_checks`` state and edge checks (a wall-time cap
+   ``feasibility_time`` is kept as a safety), so a run does the same on a loaded machine. Each run is
+   seeded: OMPL draws every sample from RNG instances seeded from one process-wide generator, which
+   :func:`seed_ompl` re-seeds before the run's space, sampler and planner exist, so a seed gives the same
+   path. A path is shortened for F (:mod:`~taccs.planning.viapoints.shortcut`), certified in full
+   (:func:`taccs.planning.certification.certify_motion`: Coal near the threshold, self distance; a path that
+   fails is dropped) and kept if its F is the lowest so far.
+3. Optionally (``optimize_time`` > 0) one run of an asymptotically optimal planner (BIT*, RRT*, Informed RRT*)
+   with the path-length objective within that wall time, shortened the same way. Off by default: a
+   wall-time budget is not reproducible, and OMPL's objective (the Euclidean length) is not F, which counts
+   every vertex as a stop (docs/decisions.md, Motions through via-points).
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,9 +36,12 @@ from taccs.planning.viapoints.timing import path_f, timed_motion
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig, ViaPointSettings
 
-__all__ = ["ArmPath", "plan_arm_path", "seed_ompl"]
+__all__ = ["ArmPath", "ArmSearch", "seed_ompl"]
 
 logger = logging.getLogger(__name__)
+
+#: Every this many-th run samples the whole joint ranges instead of the box around start and goal.
+_FULL_RANGE_EVERY = 3
 
 
 @dataclass(frozen=True)
@@ -44,14 +53,12 @@ class ArmPath:
         f: its F = T + Path under the rest-to-rest timing [s + rad].
         planner: ``"straight"``, ``"RRTConnect"`` or the optimal planner's name.
         certificate: the full certificate of the path's edges (self distance included).
-        stats: counts (``states``, ``edges``, ``edge_samples``, ``attempts``, ``found``).
     """
 
     configs: NDArray[np.float64]
     f: float
     planner: str
     certificate: MotionCertificate
-    stats: dict[str, int]
 
 
 def seed_ompl(seed: int) -> None:
@@ -78,7 +85,7 @@ def _optimal_planner(og, si, vs: ViaPointSettings):
     return planner
 
 
-def _solve(ob, og, vs: ViaPointSettings, checks: ArmChecks, arm: slice, box, q_from, q_to, name: str, budget):
+def _solve(ob, og, vs: ViaPointSettings, checks: ArmChecks, arm: slice, box, q_from, q_to, name: str):
     """One OMPL run in the joint box ``box`` = (low (6,), high (6,)): the path's 12-joint vertices or None."""
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
@@ -113,80 +120,91 @@ def _solve(ob, og, vs: ViaPointSettings, checks: ArmChecks, arm: slice, box, q_f
         planner = _optimal_planner(og, si, vs)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    planner.solve(float(budget))
+    if name == "RRTConnect":
+        # A work budget (deterministic), with a wall-time cap as a safety.
+        limit = checks.work + vs.run_checks
+        stop = time.perf_counter() + vs.feasibility_time
+        planner.solve(
+            ob.PlannerTerminationCondition(lambda: checks.work >= limit or time.perf_counter() > stop)
+        )
+    else:
+        planner.solve(float(vs.optimize_time))
     if not pdef.hasExactSolution():
         return None
     return np.array([checks.full(s) for s in pdef.getSolutionPath().getStates()])
 
 
-def plan_arm_path(
-    ws: Workspace,
-    config: PlannerConfig,
-    arm: slice,
-    q_from: NDArray[np.float64],
-    q_to: NDArray[np.float64],
-    rng: np.random.Generator,
-    deadline: float = np.inf,
-) -> ArmPath | None:
-    """Plan ``arm``'s motion from ``q_from`` to ``q_to`` (12-joint configurations differing in that arm only).
+@dataclass
+class ArmSearch:
+    """One arm's path search, run step by step (module docstring).
 
-    Args:
-        rng: seeds OMPL (one draw per run) and the shortening.
-        deadline: ``time.perf_counter()`` value after which no new run starts.
-
-    Returns:
-        the path with the lowest F (module docstring), or None when no run found a certified path.
+    Attributes:
+        best: the lowest-F certified path so far (None: none yet).
+        runs: OMPL runs made; ``found``: runs that gave a certified path.
     """
-    from ompl import base as ob
-    from ompl import geometric as og
 
-    vs, p = config.viapoints, ws.problem
-    checks = ArmChecks(ws, config, arm, q_from)
-    q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
-    stats = {"attempts": 0, "found": 0}
-
-    def finish(best: ArmPath | None) -> ArmPath | None:
-        if best is not None:
-            best.stats.update(states=checks.states, edges=checks.edges, edge_samples=checks.edge_samples)
-        return best
-
-    if checks.edge_ok(q_from, q_to):
-        qs = np.stack([q_from, q_to])
-        cert = certify_motion(ws, timed_motion(ws, qs), config.certification)
-        if cert.ok:
-            return finish(ArmPath(qs, path_f(qs, p.v_max, p.a_max), "straight", cert, stats))
-    seeds = iter(rng.integers(1, 2**31 - 2, size=vs.restarts + 3))
-    lo, hi = p.joint_lower[arm], p.joint_upper[arm]
-    near = (
-        np.maximum(lo, np.minimum(q_from[arm], q_to[arm]) - vs.box_margin),
-        np.minimum(hi, np.maximum(q_from[arm], q_to[arm]) + vs.box_margin),
-    )
-    runs = [("RRTConnect", near)] * (vs.restarts + 1) + [("RRTConnect", (lo, hi))]
-    if vs.optimize_time > 0:
-        runs.append((vs.planner, near))
+    ws: Workspace
+    config: PlannerConfig
+    arm: slice
+    q_from: NDArray[np.float64]
+    q_to: NDArray[np.float64]
     best: ArmPath | None = None
-    for k, (name, box) in enumerate(runs):
-        if k and time.perf_counter() > deadline:
-            break
-        if k == vs.restarts + 1 and best is not None:
-            continue  # the whole joint range only when the box around start and goal gave nothing
-        stats["attempts"] += 1
-        seed_ompl(int(next(seeds)))
-        budget = vs.optimize_time if name != "RRTConnect" else vs.feasibility_time
-        found = _solve(ob, og, vs, checks, arm, box, q_from, q_to, name, budget)
-        if found is None:
-            continue
-        path = shorten(found, checks.edge_ok, p.v_max, p.a_max, rng, vs.shortcut_iterations)
+    runs: int = 0
+    found: int = 0
+    checks: ArmChecks = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.q_from = np.asarray(self.q_from, dtype=float)
+        self.q_to = np.asarray(self.q_to, dtype=float)
+        self.checks = ArmChecks(self.ws, self.config, self.arm, self.q_from)
+        if self.checks.edge_ok(self.q_from, self.q_to):
+            self._keep(np.stack([self.q_from, self.q_to]), "straight")
+
+    @property
+    def straight(self) -> bool:
+        """Whether the straight edge is the path (no search needed)."""
+        return self.best is not None and self.best.planner == "straight"
+
+    def _keep(self, path: NDArray[np.float64], name: str) -> None:
+        p = self.ws.problem
         f = path_f(path, p.v_max, p.a_max)
-        if best is not None and f >= best.f:
-            continue
-        cert = certify_motion(ws, timed_motion(ws, path), config.certification)
+        if self.best is not None and f >= self.best.f:
+            return
+        cert = certify_motion(self.ws, timed_motion(self.ws, path), self.config.certification)
         if not cert.ok:
             logger.info("%s: an arm path failed its full certificate: %s", p.name, cert.reason)
-            continue
-        stats["found"] += 1
-        best = ArmPath(path, f, name, cert, stats)
-    logger.debug(
-        "arm path: %s, %d states, %d edges checked", best and best.planner, checks.states, checks.edges
-    )
-    return finish(best)
+            return
+        self.found += 1
+        self.best = ArmPath(path, f, name, cert)
+
+    def run(self, rng: np.random.Generator, optimal: bool = False) -> bool:
+        """One seeded OMPL run (RRT-Connect, or the optimal planner); whether it gave a better path."""
+        from ompl import base as ob
+        from ompl import geometric as og
+
+        vs, p, arm = self.config.viapoints, self.ws.problem, self.arm
+        before = self.best
+        self.runs += 1
+        seed_ompl(int(rng.integers(1, 2**31 - 2)))
+        lo, hi = p.joint_lower[arm], p.joint_upper[arm]
+        if self.runs % _FULL_RANGE_EVERY != 0:
+            lo = np.maximum(lo, np.minimum(self.q_from[arm], self.q_to[arm]) - vs.box_margin)
+            hi = np.minimum(hi, np.maximum(self.q_from[arm], self.q_to[arm]) + vs.box_margin)
+        name = vs.planner if optimal else "RRTConnect"
+        found = _solve(ob, og, vs, self.checks, arm, (lo, hi), self.q_from, self.q_to, name)
+        if found is not None:
+            path = shorten(found, self.checks.edge_ok, p.v_max, p.a_max, rng, vs.shortcut_iterations)
+            self._keep(path, name)
+        return self.best is not before
+
+    @property
+    def stats(self) -> dict[str, int]:
+        """Work counts: ``runs``, ``found``, ``states``, ``edges``, ``edge_samples``."""
+        c = self.checks
+        return {
+            "runs": self.runs,
+            "found": self.found,
+            "states": c.states,
+            "edges": c.edges,
+            "edge_samples": c.edge_samples,
+        }

@@ -85,6 +85,11 @@ class ArmChecks:
         self.radii = np.asarray(ws.clearance.swept_radii, dtype=float)
         self.states = self.edges = self.edge_samples = 0
 
+    @property
+    def work(self) -> int:
+        """State and edge checks so far (the unit of the runs' budgets)."""
+        return self.states + self.edges
+
     def full(self, x) -> NDArray[np.float64]:
         """The 12-joint configuration of the arm's joint values ``x`` (an OMPL state or a (6,) array)."""
         q = self.fixed.copy()

@@ -7,9 +7,10 @@
    where sampling finds none does not pay for a search that would fail; ``"always"`` / ``"never"``. Its
    refined target's straight motion, timed rest-to-rest like the via-point paths, is the incumbent, and its
    own (quintic) F is reported beside as ``straight_F``.
-3. **Paths** (:mod:`~taccs.planning.viapoints.arm_path`): for each target whose lower bound is below the
-   incumbent, arm 1 then arm 2 (arm 1 at its target), within the time budget ``time_budget`` (no new target
-   is started after it). The lowest F is kept: best, not first.
+3. **Paths** (:mod:`~taccs.planning.viapoints.arm_path`): for the targets whose lower bound is below the
+   incumbent, arm 1 then arm 2 (arm 1 at its target), in rounds of one OMPL run per target and arm
+   (:func:`_search_targets`); no run starts after the wall-time cap ``time_budget``. The lowest F is kept:
+   best, not first.
 4. Each arm's kept path is certified in full, edge by edge
    (:func:`taccs.planning.certification.certify_motion`; the motion's certificate joins the two), and
    :func:`taccs.planning.finalize.finalize` re-checks the motion with Coal at dense samples.
@@ -32,7 +33,7 @@ from taccs.errors import PlanningError
 from taccs.planning.certification import MotionCertificate, certify_motion
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import branch_of
-from taccs.planning.viapoints.arm_path import plan_arm_path
+from taccs.planning.viapoints.arm_path import ArmSearch
 from taccs.planning.viapoints.targets import screen_targets
 from taccs.planning.viapoints.timing import objective_f, phase_vertices, timed_motion
 from taccs.planning.workspace import Workspace
@@ -88,26 +89,17 @@ def plan_viapoints(
             constraint="target_clearance",
         )
     deadline = t0 + vs.time_budget
-    tried, stats = 0, {"states": 0, "edges": 0, "edge_samples": 0}
-    for k, (qt, lower) in enumerate(zip(screen.targets, screen.lower_bounds, strict=True)):
-        if candidates and lower >= min(c[0] for c in candidates) - 1e-12:
-            break  # sorted by this lower bound: no later target can do better
-        if tried and time.perf_counter() > deadline:
-            break
-        tried += 1
-        mid = phase_vertices(p.q_start, qt)[1]
-        path1 = plan_arm_path(ws, config, ARM1, p.q_start, mid, rng, deadline)
-        path2 = None if path1 is None else plan_arm_path(ws, config, ARM2, mid, qt, rng, deadline)
-        for path in (path1, path2):
-            for key in stats:
-                stats[key] += 0 if path is None else path.stats.get(key, 0)
-        if path2 is None:
-            continue
-        m = timed_motion(ws, np.concatenate([path1.configs, path2.configs[1:]]))
-        cert = _joined(path1.certificate, path2.certificate)
-        candidates.append((objective_f(m), m, f"{path1.planner}+{path2.planner}", cert))
-        if progress is not None:
-            progress("viapoints", k + 1, min(c[0] for c in candidates))
+    searches = _search_targets(ws, config, screen, rng, deadline, candidates, progress)
+    for s1, s2 in searches:
+        if s1 is not None and s2 is not None and s1.best is not None and s2.best is not None:
+            m = timed_motion(ws, np.concatenate([s1.best.configs, s2.best.configs[1:]]))
+            how = f"{s1.best.planner}+{s2.best.planner}"
+            candidates.append((objective_f(m), m, how, _joined(s1.best.certificate, s2.best.certificate)))
+    stats = {"runs": 0, "states": 0, "edges": 0, "edge_samples": 0}
+    for search in (s for pair in searches for s in pair if s is not None):
+        for key in stats:
+            stats[key] += search.stats[key]
+    tried = sum(1 for s1, _ in searches if s1 is not None)
     candidates.sort(key=lambda c: c[0])
     for f, motion, how, cert in candidates:
         if cert is None:
@@ -139,11 +131,83 @@ def plan_viapoints(
         )
     raise PlanningError(
         f"{p.name}: {screen.clear} targets are reachable and clear, but no collision-free path to the best "
-        f"{tried} of them was found within the time budget ({vs.feasibility_time:g} s of RRT-Connect per arm "
-        f"and run, {vs.restarts + 1} runs, {vs.time_budget:g} s in all; "
-        f"{time.perf_counter() - t0:.1f} s used)",
+        f"{tried} of them was found within the time budget (up to {vs.runs} RRT-Connect runs per arm and "
+        f"target of {vs.run_checks} state / edge checks or {vs.feasibility_time:g} s each, "
+        f"{vs.time_budget:g} s in all; {stats['runs']} runs, {time.perf_counter() - t0:.1f} s used)",
         constraint="no_path",
     )
+
+
+def _search_targets(
+    ws: Workspace,
+    config: PlannerConfig,
+    screen,
+    rng: np.random.Generator,
+    deadline: float,
+    candidates: list,
+    progress: Progress | None,
+) -> list[list[ArmSearch | None]]:
+    """Arm searches over the screened targets, in rounds of one OMPL run per target and arm.
+
+    A round gives each target whose lower bound is below the incumbent one run of arm 1 (until it has a path,
+    at most ``runs`` runs), then of arm 2, then ``restarts`` runs more per arm to lower F; the next round
+    comes back to the targets still open. Short runs over several targets beat long runs on one: on the
+    scenes measured, a target's run either succeeds early or rarely at all. Once one target has a whole
+    motion, at most ``extra_runs`` more runs are made in all (to lower F).
+    """
+    p, vs = ws.problem, config.viapoints
+    searches: list[list[ArmSearch | None]] = [[None, None] for _ in screen.targets]
+    first: dict[int, int] = {}  # id(search) -> its runs when it first had a path
+
+    def incumbent() -> float:
+        done = [s1.best.f + s2.best.f for s1, s2 in searches if s1 and s2 and s1.best and s2.best]
+        return min(done + [c[0] for c in candidates], default=np.inf)
+
+    runs = [0, np.inf]  # OMPL runs so far, and the most allowed (set by the first complete motion)
+
+    def step(search: ArmSearch) -> bool:
+        if runs[0] >= runs[1]:
+            return False
+        runs[0] += 1
+        if search.best is None and search.runs < vs.runs:
+            search.run(rng)
+        elif search.best is not None and not search.straight:
+            first.setdefault(id(search), search.runs)
+            if search.runs >= first[id(search)] + vs.restarts:
+                return False
+            search.run(rng)
+        else:
+            runs[0] -= 1
+            return False
+        if search.best is not None:
+            first.setdefault(id(search), search.runs)
+        return True
+
+    for _ in range(vs.runs + vs.restarts):
+        worked = False
+        for k, (qt, lower) in enumerate(zip(screen.targets, screen.lower_bounds, strict=True)):
+            if lower >= incumbent() - 1e-12:
+                continue  # the lower bound of any motion to it: it cannot do better
+            if time.perf_counter() > deadline:
+                return searches
+            pair = searches[k]
+            if pair[0] is None:
+                pair[0] = ArmSearch(ws, config, ARM1, p.q_start, phase_vertices(p.q_start, qt)[1])
+                worked = True
+            worked |= step(pair[0])
+            if pair[0].best is None:
+                continue
+            if pair[1] is None:
+                pair[1] = ArmSearch(ws, config, ARM2, pair[0].q_to, qt)
+                worked = True
+            worked |= step(pair[1])
+            if pair[1].best is not None:
+                runs[1] = min(runs[1], runs[0] + vs.extra_runs)
+                if progress is not None:
+                    progress("viapoints", k + 1, incumbent())
+        if not worked:
+            break
+    return searches
 
 
 def _joined(first: MotionCertificate, second: MotionCertificate) -> MotionCertificate:
