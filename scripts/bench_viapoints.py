@@ -1,11 +1,15 @@
-"""Benchmark of the via-point method: per scene, straight-only F, via-point F, wall time, success over seeds.
+"""Benchmark of the via-point method: per scene, straight-only F, via-point F, time, success over seeds.
 
-    OPENBLAS_NUM_THREADS=1 python scripts/bench_viapoints.py [--seeds 10] [--scenes viapoint_canopy ...]
-    python scripts/bench_viapoints.py --show-blocked      # the scenes' claim: no free straight motion
+    OPENBLAS_NUM_THREADS=1 python scripts/bench_viapoints.py [--seeds 10] [--scenes viapoint_deck ...]
+    python scripts/bench_viapoints.py --show-blocked   # the screen's view: clear targets, free straight ones
 
-Straight-only F is the default method's ("direct", quintic Eq. 9 timing; "none" when it raises PlanningError
-on every seed). Via-point F is the method "viapoints" (Ruckig timing of certified edges). Times are wall
-times of ``plan_problem`` on a 2-core machine; the script prints, it asserts nothing.
+Straight-only F is the default method's ("direct", quintic Eq. 9 timing) with one screen round of
+``--straight-samples`` poses, seed 0 ("none" when it raises PlanningError; the blocked scenes' files say how
+the full default method and Coal sampling were shown to find nothing). Via-point F is the method
+"viapoints" (rest-to-rest Ruckig timing of certified edges; where its screen sees a free straight motion,
+the straight motion competes and the better is returned). "gain" is 1 - via F / straight F of the medians.
+Times are wall and CPU (process) times of ``plan_problem``, one process, after a warm-up plan; the machine is
+shared, so the CPU time is the steadier number. The script prints, it asserts nothing.
 """
 
 from __future__ import annotations
@@ -28,7 +32,13 @@ from taccs.planning import screening as sc  # noqa: E402
 from taccs.planning.api import plan_problem  # noqa: E402
 from taccs.planning.workspace import Workspace  # noqa: E402
 
-SCENES = ("viapoint_canopy", "viapoint_low_canopy", "viapoint_wide_canopy")
+SCENES = (
+    "viapoint_deck",
+    "viapoint_tunnel",
+    "viapoint_canopy_backwall",
+    "viapoint_high_deck",
+    "viapoint_canopy",
+)
 
 
 def show_blocked(ws: Workspace, n: int) -> None:
@@ -51,52 +61,74 @@ def show_blocked(ws: Workspace, n: int) -> None:
     )
 
 
+def _load(name: str):
+    path = CONFIGS_DIR / "scenes" / f"{name}.yaml"
+    case = taccs.load_case(path if path.is_file() else name)
+    ws = Workspace.build(
+        case.problem, case.robot, clearance=case.clearance_model, reference=case.reference_model
+    )
+    return case, ws
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--scenes", nargs="*", default=list(SCENES))
+    ap.add_argument("--straight-samples", type=int, default=2048, help="poses of the straight-only run")
     ap.add_argument("--show-blocked", action="store_true")
     ap.add_argument("--poses", type=int, default=1024, help="poses of --show-blocked")
+    ap.add_argument("-v", "--verbose", action="store_true", help="one line per seed")
     args = ap.parse_args()
-    print(
-        f"{'scene':24s} {'straight F':>10s} {'via F med':>9s} {'via F min':>9s} {'time med':>8s} "
-        f"{'time max':>8s} {'success':>8s}"
-    )
-    for name in args.scenes:
-        path = CONFIGS_DIR / "scenes" / f"{name}.yaml"
-        case = taccs.load_case(path if path.is_file() else name)
-        ws = Workspace.build(
-            case.problem, case.robot, clearance=case.clearance_model, reference=case.reference_model
+    if not args.show_blocked:
+        print(
+            f"{'scene':25s} {'straight F':>10s} {'via F med':>9s} {'via F min':>9s} {'gain':>6s} "
+            f"{'wall med':>8s} {'wall max':>8s} {'cpu med':>7s} {'success':>8s}"
         )
+    for name in args.scenes:
+        case, ws = _load(name)
         if args.show_blocked:
             print(name)
             show_blocked(ws, args.poses)
             continue
         cfg = case.planner_config
-        # One screen round of 2048 poses: the default doubles up to 65536 where nothing is free (minutes).
-        one_round = dataclasses.replace(cfg.search, samples=2048, max_samples=2048)
-        straight = []
-        for seed in range(min(args.seeds, 2)):
-            try:
-                straight.append(plan_problem(ws, cfg.replace(search=one_round), "direct", seed=seed).F)
-            except PlanningError:
-                pass
-        fs, ts, ok = [], [], 0
+        one_round = dataclasses.replace(
+            cfg.search, samples=args.straight_samples, max_samples=args.straight_samples
+        )
+        try:
+            straight = plan_problem(ws, cfg.replace(search=one_round), "direct", seed=0).F
+        except PlanningError:
+            straight = None
+        try:  # warm-up: compiled kernels and OMPL loaded before the timed runs
+            plan_problem(ws, cfg, "viapoints", seed=10_000)
+        except PlanningError:
+            pass
+        fs, walls, cpus, ok = [], [], [], 0
         for seed in range(args.seeds):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 plan = plan_problem(ws, cfg, "viapoints", seed=seed)
             except PlanningError as exc:
-                print(f"  seed {seed}: {exc.constraint}: {exc}")
-                ts.append(time.perf_counter() - t0)
+                walls.append(time.perf_counter() - t0)
+                cpus.append(time.process_time() - c0)
+                if args.verbose:
+                    print(f"  seed {seed}: {exc.constraint}: {exc}", flush=True)
                 continue
-            ts.append(time.perf_counter() - t0)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
             fs.append(plan.F)
             ok += 1
-        sf = f"{min(straight):10.3f}" if straight else f"{'none':>10s}"
+            if args.verbose:
+                print(
+                    f"  seed {seed}: F {plan.F:.3f}, {plan.via_points.shape[0]} via-points, "
+                    f"{walls[-1]:.2f} s wall, {cpus[-1]:.2f} s cpu, {plan.objectives}",
+                    flush=True,
+                )
+        sf = f"{straight:10.3f}" if straight is not None else f"{'none':>10s}"
         vf = f"{statistics.median(fs):9.3f} {min(fs):9.3f}" if fs else f"{'-':>9s} {'-':>9s}"
+        gain = f"{1 - statistics.median(fs) / straight:6.1%}" if fs and straight else f"{'-':>6s}"
         print(
-            f"{name:24s} {sf} {vf} {statistics.median(ts):8.2f} {max(ts):8.2f} {ok:>4d}/{args.seeds:<3d}",
+            f"{name:25s} {sf} {vf} {gain} {statistics.median(walls):8.2f} {max(walls):8.2f} "
+            f"{statistics.median(cpus):7.2f} {ok:>4d}/{args.seeds:<3d}",
             flush=True,
         )
 

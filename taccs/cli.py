@@ -192,6 +192,14 @@ def format_summary(plan) -> str:  # noqa: ANN001 - Plan
         f"{1e3 * plan.min_clearance_exact:.1f} mm exact (Coal){ex_txt}",
         f"  wall time {plan.wall_time:.2f} s, iterations: {iters}",
     ]
+    if plan.timed_motion is not None:  # through via-points (method "viapoints")
+        n1 = int(np.sum(np.cumsum(plan.timed_motion.durations)[:-1] < plan.T_A1 - 1e-9))
+        n, hand = plan.via_points.shape[0], int(0.0 < plan.T_A1 < plan.T)
+        line = f"  via-points {n} (arm 1 {n1}, hand-over {hand}, arm 2 {n - n1 - hand}), rest-to-rest timing"
+        straight = plan.objectives.get("viapoints", {}).get("straight_F")
+        if straight is not None:
+            line += f"; straight-only F {straight:.3f} (quintic), gain {1 - plan.F / straight:.1%}"
+        lines.insert(-1, line)
     return "\n".join(lines)
 
 

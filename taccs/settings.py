@@ -287,13 +287,13 @@ class ViaPointSettings:
             saw a straight motion clear at its samples), ``"always"`` or ``"never"``.
     """
 
-    targets: int = 3
+    targets: int = 4
     target_samples: int = 1024
-    runs: int = 4
+    runs: int = 3
     run_checks: int = 2000
     feasibility_time: float = 5.0
     restarts: int = 1
-    extra_runs: int = 3
+    extra_runs: int = 1
     optimize_time: float = 0.0
     planner: str = "bitstar"
     range: float = 0.5
