@@ -9,7 +9,8 @@ the full default method and Coal sampling were shown to find nothing). Via-point
 "viapoints" (rest-to-rest Ruckig timing of certified edges; where its screen sees a free straight motion,
 the straight motion competes and the better is returned). "gain" is 1 - via F / straight F of the medians.
 Times are wall and CPU (process) times of ``plan_problem``, one process, after a warm-up plan; the machine is
-shared, so the CPU time is the steadier number. The script prints, it asserts nothing.
+shared, so the CPU time is the steadier number. "unsafe" counts plans whose Coal exact distance at
+``--dense`` samples of the timed motion falls below the threshold. The script prints, it asserts nothing.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import taccs  # noqa: E402
+from taccs.collision.reference import exact_distance_batch  # noqa: E402
 from taccs.data import CONFIGS_DIR  # noqa: E402
 from taccs.errors import PlanningError  # noqa: E402
 from taccs.planning import screening as sc  # noqa: E402
@@ -34,6 +36,7 @@ from taccs.planning.workspace import Workspace  # noqa: E402
 
 SCENES = (
     "viapoint_deck",
+    "viapoint_deck_wall",
     "viapoint_tunnel",
     "viapoint_canopy_backwall",
     "viapoint_high_deck",
@@ -77,12 +80,16 @@ def main() -> None:
     ap.add_argument("--straight-samples", type=int, default=2048, help="poses of the straight-only run")
     ap.add_argument("--show-blocked", action="store_true")
     ap.add_argument("--poses", type=int, default=1024, help="poses of --show-blocked")
+    ap.add_argument(
+        "--straight", default=None, help="ViaPointSettings.straight of the runs (default: the case's)"
+    )
+    ap.add_argument("--dense", type=int, default=2000, help="Coal samples per plan for the unsafe count")
     ap.add_argument("-v", "--verbose", action="store_true", help="one line per seed")
     args = ap.parse_args()
     if not args.show_blocked:
         print(
             f"{'scene':25s} {'straight F':>10s} {'via F med':>9s} {'via F min':>9s} {'gain':>6s} "
-            f"{'wall med':>8s} {'wall max':>8s} {'cpu med':>7s} {'success':>8s}"
+            f"{'wall med':>8s} {'wall max':>8s} {'cpu med':>7s} {'success':>8s} {'unsafe':>6s}"
         )
     for name in args.scenes:
         case, ws = _load(name)
@@ -91,6 +98,8 @@ def main() -> None:
             show_blocked(ws, args.poses)
             continue
         cfg = case.planner_config
+        if args.straight is not None:
+            cfg = cfg.replace(viapoints=dataclasses.replace(cfg.viapoints, straight=args.straight))
         one_round = dataclasses.replace(
             cfg.search, samples=args.straight_samples, max_samples=args.straight_samples
         )
@@ -102,7 +111,7 @@ def main() -> None:
             plan_problem(ws, cfg, "viapoints", seed=10_000)
         except PlanningError:
             pass
-        fs, walls, cpus, ok = [], [], [], 0
+        fs, walls, cpus, ok, unsafe = [], [], [], 0, 0
         for seed in range(args.seeds):
             t0, c0 = time.perf_counter(), time.process_time()
             try:
@@ -117,6 +126,9 @@ def main() -> None:
             cpus.append(time.process_time() - c0)
             fs.append(plan.F)
             ok += 1
+            # Coal's exact distance at dense samples of the timed motion (outside the timing).
+            q = plan.sample(np.linspace(0.0, plan.T, args.dense))
+            unsafe += int(exact_distance_batch(case, q).distance.min() < ws.problem.clearance_threshold)
             if args.verbose:
                 print(
                     f"  seed {seed}: F {plan.F:.3f}, {plan.via_points.shape[0]} via-points, "
@@ -128,7 +140,7 @@ def main() -> None:
         gain = f"{1 - statistics.median(fs) / straight:6.1%}" if fs and straight else f"{'-':>6s}"
         print(
             f"{name:25s} {sf} {vf} {gain} {statistics.median(walls):8.2f} {max(walls):8.2f} "
-            f"{statistics.median(cpus):7.2f} {ok:>4d}/{args.seeds:<3d}",
+            f"{statistics.median(cpus):7.2f} {ok:>4d}/{args.seeds:<3d} {unsafe:>6d}",
             flush=True,
         )
 

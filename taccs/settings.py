@@ -263,7 +263,9 @@ class ViaPointSettings:
     via-points).
 
     Attributes:
-        targets: the best this many targets (clear at the target and the hand-over) get a path search.
+        targets: the best this many targets (clear at the target and the hand-over) get a path search at a
+            time.
+        spare_targets: this many next-best targets replace those whose search fails.
         target_samples: frame-2 poses screened for those targets.
         runs: RRT-Connect runs per arm and target until it has a path (each seeded, with its own budget).
         run_checks: an RRT-Connect run's budget in state and edge checks (work, not wall time: reproducible).
@@ -288,6 +290,7 @@ class ViaPointSettings:
     """
 
     targets: int = 4
+    spare_targets: int = 4
     target_samples: int = 1024
     runs: int = 3
     run_checks: int = 2000
@@ -308,6 +311,7 @@ class ViaPointSettings:
         if isinstance(self.straight, bool):  # plans written before "auto" recorded a bool
             object.__setattr__(self, "straight", "always" if self.straight else "never")
         _check("ViaPointSettings", "targets", self.targets, 1, integer=True)
+        _check("ViaPointSettings", "spare_targets", self.spare_targets, 0, integer=True)
         _check("ViaPointSettings", "target_samples", self.target_samples, 1, integer=True)
         _check("ViaPointSettings", "feasibility_time", self.feasibility_time, 0.0, strict=True)
         _check("ViaPointSettings", "restarts", self.restarts, 0, integer=True)

@@ -152,8 +152,9 @@ def _search_targets(
     A round gives each target whose lower bound is below the incumbent one run of arm 1 (until it has a path,
     at most ``runs`` runs), then of arm 2, then ``restarts`` runs more per arm to lower F; the next round
     comes back to the targets still open. Short runs over several targets beat long runs on one: on the
-    scenes measured, a target's run either succeeds early or rarely at all. Once one target has a whole
-    motion, at most ``extra_runs`` more runs are made in all (to lower F).
+    scenes measured, a target's run either succeeds early or rarely at all. At most ``targets`` targets are
+    open at a time; when one fails (``runs`` runs without a path for an arm) the next spare takes its place.
+    Once one target has a whole motion, at most ``extra_runs`` more runs are made in all (to lower F).
     """
     p, vs = ws.problem, config.viapoints
     searches: list[list[ArmSearch | None]] = [[None, None] for _ in screen.targets]
@@ -183,11 +184,20 @@ def _search_targets(
             first.setdefault(id(search), search.runs)
         return True
 
-    for _ in range(vs.runs + vs.restarts):
+    def dead(pair: list[ArmSearch | None]) -> bool:
+        return any(s is not None and s.best is None and s.runs >= vs.runs for s in pair)
+
+    for _ in range(vs.runs + vs.restarts + vs.spare_targets * vs.runs):
         worked = False
+        active = 0
         for k, (qt, lower) in enumerate(zip(screen.targets, screen.lower_bounds, strict=True)):
             if lower >= incumbent() - 1e-12:
                 continue  # the lower bound of any motion to it: it cannot do better
+            if dead(searches[k]):
+                continue
+            active += 1
+            if active > vs.targets:
+                break  # a spare target enters only when an active one has failed
             if time.perf_counter() > deadline:
                 return searches
             pair = searches[k]

@@ -56,7 +56,7 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     """Screen ``config.viapoints.target_samples`` frame-2 poses and choose the best ``targets`` targets.
 
     One target per branch pair first (their paths differ most), then the next best; at most
-    ``config.viapoints.targets``.
+    ``targets + spare_targets`` of them (the spares replace targets whose searches fail).
     """
     from taccs.planning.viapoints.checks import clear_configs
 
@@ -84,6 +84,7 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     lb = np.array([path_f(phase_vertices(p.q_start, qt), p.v_max, p.a_max) for qt in q])
     free = sampled_clear(ws, q, STRAIGHT_SCREEN_SAMPLES)
     order = np.argsort(lb, kind="stable")
+    n_max = vs.targets + vs.spare_targets
     self_ok: dict[int, bool] = {}
 
     def usable(k: int) -> bool:
@@ -95,13 +96,13 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     chosen: list[int] = []
     used: set[int] = set()
     for k in order:  # one per branch pair first: their paths differ most
-        if len(chosen) >= vs.targets:
+        if len(chosen) >= n_max:
             break
         if int(cols[k]) not in used and usable(int(k)):
             used.add(int(cols[k]))
             chosen.append(int(k))
     for k in order:
-        if len(chosen) >= vs.targets:
+        if len(chosen) >= n_max:
             break
         if int(k) not in chosen and usable(int(k)):
             chosen.append(int(k))
