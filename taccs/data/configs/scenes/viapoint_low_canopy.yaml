@@ -1,5 +1,6 @@
 # TACCS scene viapoint_low_canopy: case 1's work site under a low canopy.
-# How it was shown that no straight motion is free: with the default Sobol screen of the planners
+# NOT blocked: straight motions exist but are few (the default method finds some; viapoint_canopy F 12.04).
+# What the screen sees: with the default Sobol screen of the planners
 # (taccs.planning.screening: every IK branch pair of 1024 frame-2 poses over the bounds box, kept when the
 # target and the hand-over configuration are clear for the envelope and for Coal), 112 targets are
 # clear, and none of them has straight motions whose envelope DI >= 50 mm at 17 samples per segment
