@@ -204,6 +204,14 @@ def test_replay_draws_the_via_points(plan, scene, tmp_path) -> None:
     assert any(p.endswith("via_points/tool_path") for p in paths)
 
 
+def test_cli_summary_counts_the_via_points(plan) -> None:
+    from taccs.cli import format_summary
+
+    text = format_summary(plan)
+    n = plan.via_points.shape[0]
+    assert f"via-points {n} (arm 1 " in text and "hand-over 1" in text and f"F {plan.F:.3f}" in text
+
+
 def test_straight_plans_keep_format_1(plan) -> None:
     straight = dataclasses.replace(plan, timed_motion=None)
     assert straight.to_dict()["format"] == FORMAT and "motion" not in straight.to_dict()
