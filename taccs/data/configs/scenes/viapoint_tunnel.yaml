@@ -1,8 +1,8 @@
 # TACCS scene viapoint_tunnel: case 1's work site under a low deck with side walls (a tunnel open towards the
 # robot and away from it).
 # How it was shown that no straight motion is free (docs/results/viapoints/README.md has the numbers):
-#   python scripts/scene_difficulty.py viapoint_tunnel --poses 4000 --max-candidates 140000 \
-#       --out docs/results/viapoints/difficulty_viapoint_tunnel.json
+#   python scripts/scene_difficulty.py viapoint_tunnel --poses 12000 --max-candidates 420000 --seed 1 \
+#       --out docs/results/viapoints/difficulty_viapoint_tunnel_12000.json
 # samples frame-2 poses over the bounds box and every IK branch pair, and checks both straight motions with
 # Coal's exact distances at 0.5 deg steps: thousands of candidates are clear at the target, none is free.
 # The default method ("direct": 2048 -> 65536 Sobol poses, joint-space refinement with Coal) raises
