@@ -1,0 +1,240 @@
+"""The method ``"viapoints"``: the best two-phase motion through via-points, or straight when that is better.
+
+1. **Targets** (:mod:`~taccs.planning.viapoints.targets`): the best few targets clear at the target and the
+   hand-over, in increasing lower bound of F.
+2. **Straight competitor** (``ViaPointSettings.straight``): ``"auto"`` (default) runs the default method
+   (``"direct"``, one screen round) only when the target screen saw a clear straight motion, so a scene
+   where sampling finds none does not pay for a search that would fail; ``"always"`` / ``"never"``. Its
+   refined target's straight motion, timed rest-to-rest like the via-point paths, is the incumbent, and its
+   own (quintic) F is reported beside as ``straight_F``.
+3. **Paths** (:mod:`~taccs.planning.viapoints.arm_path`): for the targets whose lower bound is below the
+   incumbent, arm 1 then arm 2 (arm 1 at its target), in rounds of one OMPL run per target and arm
+   (:func:`_search_targets`); no run starts after the wall-time cap ``time_budget``. The lowest F is kept:
+   best, not first.
+4. Each arm's kept path is certified in full, edge by edge
+   (:func:`taccs.planning.certification.certify_motion`; the motion's certificate joins the two), and
+   :func:`taccs.planning.finalize.finalize` re-checks the motion with Coal at dense samples.
+
+Failures say which they were: no target reachable and clear (``constraint="target_clearance"``), or targets
+clear but no path within the budget (``constraint="no_path"``, with the budget).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from taccs.description.joints import ARM1, ARM2
+from taccs.errors import PlanningError
+from taccs.planning.certification import MotionCertificate, certify_motion
+from taccs.planning.finalize import Solution
+from taccs.planning.refine import branch_of
+from taccs.planning.viapoints.arm_path import ArmSearch
+from taccs.planning.viapoints.targets import screen_targets
+from taccs.planning.viapoints.timing import objective_f, phase_vertices, timed_motion
+from taccs.planning.workspace import Workspace
+from taccs.settings import PlannerConfig
+from taccs.trajectory.motion import Motion
+
+__all__ = ["plan_viapoints"]
+
+logger = logging.getLogger(__name__)
+
+Progress = Callable[[str, int, float], None]
+
+
+def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> tuple[Motion, float] | None:
+    """The default method's straight motion (one screen round), timed rest-to-rest, and its own F."""
+    from taccs.planning.direct import plan_direct
+
+    search = dataclasses.replace(config.search, max_samples=config.search.samples)
+    try:
+        sol = plan_direct(ws, config.replace(search=search), rng)
+    except PlanningError as exc:
+        logger.info("%s: no straight motion (%s)", ws.problem.name, exc)
+        return None
+    motion = timed_motion(ws, phase_vertices(ws.problem.q_start, sol.q_target))
+    return motion, float(sol.times.sum() + np.abs(sol.q_target - ws.problem.q_start).sum())
+
+
+def plan_viapoints(
+    ws: Workspace, config: PlannerConfig, rng: np.random.Generator, progress: Progress | None = None
+) -> Solution:
+    """The best motion through via-points (or straight, when that is better) over the best few targets.
+
+    Raises:
+        PlanningError: ``"target_clearance"`` when no target is reachable and clear, ``"no_path"`` when
+            targets are clear but no path was found within the time budget.
+    """
+    p, vs = ws.problem, config.viapoints
+    t0 = time.perf_counter()
+    screen = screen_targets(ws, config, rng)
+    candidates: list[tuple[float, Motion, str, MotionCertificate | None]] = []
+    straight_f = float("inf")
+    if vs.straight == "always" or (vs.straight == "auto" and screen.any_straight_free):
+        found = _straight(ws, config, rng)
+        if found is not None:
+            candidates.append((objective_f(found[0]), found[0], "straight", None))
+            straight_f = found[1]
+    if not len(screen.targets) and not candidates:
+        raise PlanningError(
+            f"{p.name}: no target is reachable and clear: of {screen.reachable} reachable targets of "
+            f"{screen.poses} frame-2 poses, none keeps the certified clearance >= "
+            f"{p.clearance_threshold * 1e3:.1f} mm (envelope lower bound) at the target and at the hand-over "
+            "configuration (arm 1 at its target, arm 2 at its start)",
+            constraint="target_clearance",
+        )
+    deadline = t0 + vs.time_budget
+    searches = _search_targets(ws, config, screen, rng, deadline, candidates, progress)
+    for s1, s2 in searches:
+        if s1 is not None and s2 is not None and s1.best is not None and s2.best is not None:
+            m = timed_motion(ws, np.concatenate([s1.best.configs, s2.best.configs[1:]]))
+            how = f"{s1.best.planner}+{s2.best.planner}"
+            candidates.append((objective_f(m), m, how, _joined(s1.best.certificate, s2.best.certificate)))
+    stats = {"runs": 0, "states": 0, "edges": 0, "edge_samples": 0}
+    for search in (s for pair in searches for s in pair if s is not None):
+        for key in stats:
+            stats[key] += search.stats[key]
+    tried = sum(1 for s1, _ in searches if s1 is not None)
+    candidates.sort(key=lambda c: c[0])
+    for f, motion, how, cert in candidates:
+        if cert is None:
+            cert = certify_motion(ws, motion, config.certification)
+        if not cert.ok:  # pragma: no cover - every edge was certified with the same bounds
+            logger.warning("%s: a %s motion failed its certificate: %s", p.name, how, cert.reason)
+            continue
+        qt = motion.q_end
+        n1 = _phase_split(motion)
+        values = {"F": f}
+        if np.isfinite(straight_f):
+            values["straight_F"] = straight_f
+        return Solution(
+            q_target=qt,
+            times=np.array([motion.durations[:n1].sum(), motion.durations[n1:].sum()]),
+            objective=f,
+            certificate=cert,
+            branch=branch_of(ws, qt),
+            objectives={"viapoints": values},
+            iterations={"targets": tried},
+            stats={
+                "poses": screen.poses,
+                "reachable": screen.reachable,
+                "clear": screen.clear,
+                "via_points": len(motion.segments) - 2,
+                **stats,
+            },
+            motion=motion,
+        )
+    raise PlanningError(
+        f"{p.name}: {screen.clear} targets are reachable and clear, but no collision-free path to the best "
+        f"{tried} of them was found within the time budget (up to {vs.runs} RRT-Connect runs per arm and "
+        f"target of {vs.run_checks} state / edge checks or {vs.feasibility_time:g} s each, "
+        f"{vs.time_budget:g} s in all; {stats['runs']} runs, {time.perf_counter() - t0:.1f} s used)",
+        constraint="no_path",
+    )
+
+
+def _search_targets(
+    ws: Workspace,
+    config: PlannerConfig,
+    screen,
+    rng: np.random.Generator,
+    deadline: float,
+    candidates: list,
+    progress: Progress | None,
+) -> list[list[ArmSearch | None]]:
+    """Arm searches over the screened targets, in rounds of one OMPL run per target and arm.
+
+    A round gives each target whose lower bound is below the incumbent one run of arm 1 (until it has a path,
+    at most ``runs`` runs), then of arm 2, then ``restarts`` runs more per arm to lower F; the next round
+    comes back to the targets still open. Short runs over several targets beat long runs on one: on the
+    scenes measured, a target's run either succeeds early or rarely at all. At most ``targets`` targets are
+    open at a time; when one fails (``runs`` runs without a path for an arm) the next spare takes its place.
+    Once one target has a whole motion, at most ``extra_runs`` more runs are made in all (to lower F).
+    """
+    p, vs = ws.problem, config.viapoints
+    searches: list[list[ArmSearch | None]] = [[None, None] for _ in screen.targets]
+    first: dict[int, int] = {}  # id(search) -> its runs when it first had a path
+
+    def incumbent() -> float:
+        done = [s1.best.f + s2.best.f for s1, s2 in searches if s1 and s2 and s1.best and s2.best]
+        return min(done + [c[0] for c in candidates], default=np.inf)
+
+    runs = [0, np.inf]  # OMPL runs so far, and the most allowed (set by the first complete motion)
+
+    def step(search: ArmSearch) -> bool:
+        if runs[0] >= runs[1]:
+            return False
+        runs[0] += 1
+        if search.best is None and search.runs < vs.runs:
+            search.run(rng)
+        elif search.best is not None and not search.straight:
+            first.setdefault(id(search), search.runs)
+            if search.runs >= first[id(search)] + vs.restarts:
+                return False
+            search.run(rng)
+        else:
+            runs[0] -= 1
+            return False
+        if search.best is not None:
+            first.setdefault(id(search), search.runs)
+        return True
+
+    def dead(pair: list[ArmSearch | None]) -> bool:
+        return any(s is not None and s.best is None and s.runs >= vs.runs for s in pair)
+
+    for _ in range(vs.runs + vs.restarts + vs.spare_targets * vs.runs):
+        worked = False
+        active = 0
+        for k, (qt, lower) in enumerate(zip(screen.targets, screen.lower_bounds, strict=True)):
+            if lower >= incumbent() - 1e-12:
+                continue  # the lower bound of any motion to it: it cannot do better
+            if dead(searches[k]):
+                continue
+            active += 1
+            if active > vs.targets:
+                break  # a spare target enters only when an active one has failed
+            if time.perf_counter() > deadline:
+                return searches
+            pair = searches[k]
+            if pair[0] is None:
+                pair[0] = ArmSearch(ws, config, ARM1, p.q_start, phase_vertices(p.q_start, qt)[1])
+                worked = True
+            worked |= step(pair[0])
+            if pair[0].best is None:
+                continue
+            if pair[1] is None:
+                pair[1] = ArmSearch(ws, config, ARM2, pair[0].q_to, qt)
+                worked = True
+            worked |= step(pair[1])
+            if pair[1].best is not None:
+                runs[1] = min(runs[1], runs[0] + vs.extra_runs)
+                if progress is not None:
+                    progress("viapoints", k + 1, incumbent())
+        if not worked:
+            break
+    return searches
+
+
+def _joined(first: MotionCertificate, second: MotionCertificate) -> MotionCertificate:
+    """The certificate of arm 1's path followed by arm 2's (each certified segment by segment in full)."""
+    low = min((first, second), key=lambda c: c.min_clearance)
+    return MotionCertificate(
+        ok=first.ok and second.ok,
+        min_clearance=low.min_clearance,
+        min_clearance_pair=low.min_clearance_pair,
+        min_self_distance=min(first.min_self_distance, second.min_self_distance),
+        segments=first.segments + second.segments,
+    )
+
+
+def _phase_split(motion: Motion) -> int:
+    """Number of leading segments in which only arm 1 moves."""
+    for k, seg in enumerate(motion.segments):
+        if np.any(seg.stroke[ARM2] != 0.0):
+            return k
+    return len(motion.segments)
