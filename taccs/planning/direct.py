@@ -254,7 +254,8 @@ def plan_direct(
     if best is None:
         raise PlanningError(
             f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "
-            "collision-free along its motion",
+            "collision-free along its straight motions (motions through via-points may exist: "
+            "method 'viapoints')",
             constraint="clearance",
         )
     r, cert = best

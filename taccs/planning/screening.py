@@ -226,7 +226,8 @@ class Screen:
             )
         return PlanningError(
             f"{problem_name}: among {self.n_fit} reachable targets of {self.n_poses} frame-2 poses, none has "
-            f"straight motions that keep the clearance >= {threshold * 1e3:.1f} mm at the screen's samples",
+            f"straight motions that keep the clearance >= {threshold * 1e3:.1f} mm at the screen's samples "
+            "(motions through via-points may exist: method 'viapoints')",
             constraint="clearance",
         )
 
@@ -246,15 +247,20 @@ def screen_starts(
     ``search.starts_per_branch`` distinct clear ones are found, for the ``search.starts`` best branch pairs.
     """
     poses = sample_poses(ws.problem.bounds, search.samples, rng, faces=_FACE_SAMPLES)
+    n_poses = n_ik = n_fit = 0
     while True:
         table = branch_table(ws, poses)
         values = combo_values(ws, table, objective, kind).reshape(len(poses), -1)
         starts = _starts_of(ws, table, values, search)
-        if starts or len(poses) >= search.max_samples:
-            n_ik = int((table.ok1[:, :, None] & table.ok2[:, None, :]).sum())
-            return Screen(starts, len(poses), n_ik, int(np.isfinite(values).sum()))
-        more = min(len(poses), search.max_samples - len(poses))
-        poses = np.vstack([poses, sample_poses(ws.problem.bounds, more, rng, faces=_FACE_SAMPLES)])
+        n_poses += len(poses)
+        n_ik += int((table.ok1[:, :, None] & table.ok2[:, None, :]).sum())
+        n_fit += int(np.isfinite(values).sum())
+        if starts or n_poses >= search.max_samples:
+            return Screen(starts, n_poses, n_ik, n_fit)
+        # Not one candidate so far was clear: only the new poses need the scan.
+        poses = sample_poses(
+            ws.problem.bounds, min(n_poses, search.max_samples - n_poses), rng, faces=_FACE_SAMPLES
+        )
 
 
 def _starts_of(
