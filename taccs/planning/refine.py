@@ -63,6 +63,9 @@ _FK_TOL = 1e-9
 _MIN_RADIUS = 1e-3
 #: Rejected steps in a row from a clear point that end the constrained refinement.
 _MAX_REJECTED = 3
+#: Rounds a constrained refinement may spend getting clear from a colliding start (each solve there carries
+#: the rows of every overlapping pair; one bi-layer refinement spent 180 s restoring and never got clear).
+_MAX_RESTORING = 10
 
 
 @dataclass(frozen=True)
@@ -247,7 +250,9 @@ def refine_target(
     value = evaluate_target(ws, q, objective, kind).value
     radius = settings.trust_radius
     rejected = 0
-    for _ in range(settings.rounds):
+    for round_ in range(settings.rounds):
+        if least < level and round_ >= _MAX_RESTORING:
+            break  # still not clear: restoring from deep in a collision rarely ends anywhere good
         q_new = solve(prob, q, sorted(rows), settings, radius)
         if q_new is None:
             radius *= 0.5
