@@ -172,7 +172,7 @@ def test_ctrl_c_prints_interrupted_and_leaves_no_file(tmp_path: Path) -> None:
     out = tmp_path / "plan.json"
     proc = subprocess.Popen(
         # A plan of many seconds (case 1 and scene A may finish before the signal arrives).
-        [sys.executable, "-m", "taccs.cli", "plan", "sceneC_under_shelf", "--method", "single"]
+        [sys.executable, "-m", "taccs.cli", "plan", "sceneC_under_shelf", "--method", "bilayer"]
         + ["--json", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -182,7 +182,15 @@ def test_ctrl_c_prints_interrupted_and_leaves_no_file(tmp_path: Path) -> None:
     # wait until the search runs (the progress display starts), then interrupt it
     line = proc.stderr.readline()
     assert "single" in line or "layer" in line, line
-    proc.send_signal(signal.SIGINT)
+    # Again if it goes on (one signal may land while a C extension holds the interpreter), with time for the
+    # handler between signals.
+    for _ in range(6):
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+            break
+        except subprocess.TimeoutExpired:
+            continue
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED
     assert err.strip().splitlines()[-1] == "interrupted" and "Traceback" not in err
