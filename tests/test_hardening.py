@@ -178,19 +178,13 @@ def test_ctrl_c_prints_interrupted_and_leaves_no_file(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
         cwd=tmp_path,
+        # A test run in the background inherits SIGINT ignored, and Python then keeps ignoring it.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     # wait until the search runs (the progress display starts), then interrupt it
     line = proc.stderr.readline()
     assert "single" in line or "layer" in line, line
-    # Again if it goes on (one signal may land while a C extension holds the interpreter), with time for the
-    # handler between signals.
-    for _ in range(6):
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-            break
-        except subprocess.TimeoutExpired:
-            continue
+    proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED
     assert err.strip().splitlines()[-1] == "interrupted" and "Traceback" not in err
