@@ -5,19 +5,20 @@ The problem's structure makes a swarm unnecessary. With the times in closed form
 six frame-2 variables and one of the 64 IK branch pairs. So:
 
 1. **Screen** (:func:`taccs.planning.screening.screen_starts`): a few thousand frame-2 poses spread over the
-   bounds box, all their branch pairs at once (IK, ranges, objective, T_max), the clearance along the two
-   straight motions at a few samples, checked in increasing objective order per branch pair. The best clear
-   target of each of the most promising branch pairs is a start.
+   bounds box and its faces, all their branch pairs at once (IK, ranges, objective, T_max), the clearance
+   along the two straight motions at a few samples, checked candidate by candidate in increasing objective
+   order. The best clear targets of the first branch pairs to have one are the starts.
 2. **Refine** (:func:`taccs.planning.refine.refine_target`): from each start, SLSQP in joint space with the FK
    equality, the frame-2 box, the limits and exact clearance constraints; smooth where pose-space search
    stalls (the box faces and arm-1 J5 = 0).
 3. **Certify** (:func:`taccs.planning.certification.certify_motion`) in increasing objective order; the first
    certified one is the best. A refinement whose motion fails the certificate between samples is refined
-   again with the failing sample imposed.
+   again with the failing sample imposed. Where the clearance costs something, perturbation restarts
+   (:func:`_hop`) follow while they find better targets.
 
-This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form,
-which is
-why it is named ``"direct"``. Its randomness is only the scrambling of the screen's Sobol points.
+This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
+is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
+move to the box faces, and the hops' perturbations.
 """
 
 from __future__ import annotations
@@ -148,13 +149,11 @@ def certified_best(
             # value is the lowest kinematic optimum found) they cannot lead lower.
             active = r.value > best_free + 1e-9 * abs(best_free)
             logger.debug(
-                "certified %.6f from start %d of %d (branch %s, screen value %.6f, %s)",
+                "certified %.6f (%s, from a start of branch %s, screen value %.6f)",
                 r.value,
-                next(i for i, s in enumerate(starts) if s is start),
-                len(starts),
+                what,
                 start.branch,
                 start.value,
-                what,
             )
             if n_constrained and config.search.hops and active:
                 return _hop(ws, config, r, cert, kind, rng)
