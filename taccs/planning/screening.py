@@ -48,6 +48,8 @@ __all__ = [
 N_ARM_BRANCHES = 8
 #: Fraction of the screen's poses on faces of the bounds box (:func:`sample_poses`).
 _FACE_SAMPLES = 0.25
+#: Further starts of a branch pair lie more than this fraction of the box from its others (largest variable).
+_SPREAD = 0.1
 #: The scan's batches grow to this many candidates (more would check far past the last start needed).
 _SCAN_BATCH = 1024
 #: A branch pair that has one start is screened this much deeper (poses in objective order) for more.
@@ -296,7 +298,7 @@ def _starts_of(
             if not ok or (kept is not None and len(kept) >= search.starts_per_branch):
                 continue
             # A further start of the same branch pair must come from elsewhere in the box.
-            if kept and not all(np.max(np.abs(table.poses[r] - table.poses[k]) / span) > 0.1 for k in kept):
+            if kept and not _away(table.poses[r][None], table.poses[kept], span)[0]:
                 continue
             # The envelope's DI may exceed the true distance by h/2: a start must be clear for Coal too, so
             # that the refinements start inside the feasible set.
@@ -330,10 +332,7 @@ def _starts_of(
         rows = np.flatnonzero(np.isfinite(col) & (col > flat[order[position - 1]]))
         # Only candidates away from the pair's starts count (a region that is not the first start's may be
         # the one that leads to the optimum where obstacles decide it).
-        away = np.all(
-            [np.max(np.abs(table.poses[rows] - table.poses[k]) / span, axis=1) > 0.1 for k in kept], 0
-        )
-        rows = rows[away]
+        rows = rows[_away(table.poses[rows], table.poses[kept], span)]
         rows = rows[np.argsort(col[rows], kind="stable")][:depth]
         rest_rows.append(rows)
         rest_cols.append(np.full(rows.size, c))
@@ -353,6 +352,13 @@ def _starts_of(
     ]
     starts.sort(key=lambda s: s.value)
     return starts
+
+
+def _away(poses: NDArray[np.float64], others: NDArray[np.float64], span: NDArray[np.float64]) -> NDArray:
+    """Whether each pose (n, 6) is more than a tenth of the box (per variable, ``span``) from all ``others``
+    (k, 6), in the largest variable: shape (n,)."""
+    gap = np.abs(poses[:, None, :] - others[None, :, :]) / span
+    return np.all(gap.max(axis=2) > _SPREAD, axis=1)
 
 
 def best_clear_combos(
