@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2, ARMS
 from taccs.errors import PlanningError
-from taccs.planning.certification import certify_motion
+from taccs.planning.certification import certify_target
 from taccs.planning.direct import certified_best
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
@@ -46,7 +46,7 @@ from taccs.planning.screening import (
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
-from taccs.trajectory.motion import Motion, fastest_two_arm_times
+from taccs.trajectory.motion import fastest_two_arm_times
 from taccs.trajectory.quintic import within_limits
 
 __all__ = ["layer1", "layer2", "plan_bilayer"]
@@ -179,7 +179,7 @@ def plan_bilayer(
         history += h
         f_pso = best.value
         r = evaluate_target(ws, best.q, config.objective, kind="eq11")
-        cert = certify_motion(ws, Motion.two_arm(p.q_start, r.q, *r.times), config.certification)
+        cert = certify_target(ws, r.q, r.times, config.certification)
         if cert.ok:
             chosen = (r, cert)
         if config.polish:

@@ -30,7 +30,14 @@ from taccs.planning.workspace import Workspace
 from taccs.settings import CertificationSettings
 from taccs.trajectory.motion import Motion, Segment
 
-__all__ = ["MotionCertificate", "PathCertificate", "certify_motion", "certify_path", "exact_recheck"]
+__all__ = [
+    "MotionCertificate",
+    "PathCertificate",
+    "certify_motion",
+    "certify_path",
+    "certify_target",
+    "exact_recheck",
+]
 
 #: lower_bound_fn(sigma (n,)) -> (lower bounds (n,) or per pair (n, P) [m], labels (n,) or None).
 LowerBoundFn = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], list | None]]
@@ -267,6 +274,14 @@ def certify_motion(ws: Workspace, motion: Motion, settings: CertificationSetting
                 )  # fmt: skip
             self_min = min(self_min, cert.bound)
     return MotionCertificate(True, best.bound, best.label, float(self_min), tuple(certs))
+
+
+def certify_target(
+    ws: Workspace, q_target: NDArray[np.float64], times: NDArray[np.float64], settings: CertificationSettings
+) -> MotionCertificate:
+    """:func:`certify_motion` of the two straight motions (arm 1, then arm 2) from the problem's start to
+    ``q_target`` (12,) [rad] in ``times`` (T_A1, T_A2) [s]."""
+    return certify_motion(ws, Motion.two_arm(ws.problem.q_start, q_target, *times), settings)
 
 
 def exact_recheck(ws: Workspace, motion: Motion, n_per_segment: int) -> tuple[float, tuple[str, str] | None]:

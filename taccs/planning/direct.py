@@ -32,7 +32,7 @@ import numpy as np
 
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_params
-from taccs.planning.certification import MotionCertificate, certify_motion
+from taccs.planning.certification import MotionCertificate, certify_target
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import (
     Refined,
@@ -45,7 +45,6 @@ from taccs.planning.refine import (
 from taccs.planning.screening import Start, branch_table, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
-from taccs.trajectory.motion import Motion
 
 __all__ = ["certified_best", "plan_direct"]
 
@@ -209,8 +208,7 @@ def _hop(
 def _certify_or_repair(
     ws: Workspace, config: PlannerConfig, r: Refined, kind: str, repair: bool = True
 ) -> tuple:
-    motion = Motion.two_arm(ws.problem.q_start, r.q, *r.times)
-    cert = certify_motion(ws, motion, config.certification)
+    cert = certify_target(ws, r.q, r.times, config.certification)
     rows: set[tuple[int, float, int]] = set()
     for _ in range(_RECERTIFY_ROUNDS if repair else 0):
         if cert.ok or cert.constraint != "clearance":
@@ -230,7 +228,7 @@ def _certify_or_repair(
         if not r2.ok:
             break
         r = r2
-        cert = certify_motion(ws, Motion.two_arm(ws.problem.q_start, r.q, *r.times), config.certification)
+        cert = certify_target(ws, r.q, r.times, config.certification)
     return cert, r
 
 

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
-from taccs.planning.certification import certify_motion
+from taccs.planning.certification import certify_target
 from taccs.planning.direct import certified_best
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
@@ -46,7 +46,6 @@ from taccs.planning.screening import (
 )
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
-from taccs.trajectory.motion import Motion
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, LIMIT_RTOL, VELOCITY_PEAK_FACTOR
 
 __all__ = ["plan_single"]
@@ -129,7 +128,7 @@ def plan_single(
     res = pso_minimize(objective, bounds, pso_st, rng=rng, initial=initial)
     q_pso = np.asarray(res.info["q"], dtype=float)
     times_pso = res.x[6:8].copy()
-    cert_pso = certify_motion(ws, Motion.two_arm(p.q_start, q_pso, *times_pso), config.certification)
+    cert_pso = certify_target(ws, q_pso, times_pso, config.certification)
     best = (q_pso, times_pso, float(res.f), cert_pso) if cert_pso.ok else None
     if config.polish:
         starts = sorted([*(s for s in personal if s is not None), *screened], key=lambda s: s.value)
@@ -148,7 +147,7 @@ def plan_single(
         # The PSO's own result failed the certificate between samples: its other personal bests, in order.
         for s in sorted((s for s in personal if s is not None), key=lambda s: s.value):
             r = evaluate_target(ws, s.q, config.objective)
-            cert = certify_motion(ws, Motion.two_arm(p.q_start, r.q, *r.times), config.certification)
+            cert = certify_target(ws, r.q, r.times, config.certification)
             if r.ok and cert.ok:
                 best = (r.q, r.times, r.value, cert)
                 break
