@@ -2,7 +2,8 @@
 
 Oracles: Coal through the reference model's own per-pair query (``ReferenceModel.pair_distances``, a different
 code path over the same geometry) for the values, central finite differences of the values for the
-gradients (pairs apart by more than 1 mm, where the distance is smooth).
+gradients (pairs apart by more than 1 mm where the distance is smooth, not where the closest features
+switch).
 """
 
 from __future__ import annotations
@@ -58,5 +59,8 @@ def test_pair_distances_match_the_reference_and_finite_differences(ws: Workspace
         e[j] = STEP
         plus, _ = ws.pairs.evaluate(q + e, apart, gradient=False)
         minus, _ = ws.pairs.evaluate(q - e, apart, gradient=False)
+        # Where the closest features switch within the step (a box's face to its edge), the distance has a
+        # kink and no derivative: the one-sided differences disagree there, and those pairs are left out.
+        kink = np.abs((plus[apart] - d[apart]) - (d[apart] - minus[apart])) / STEP >= GRADIENT_ATOL
         numeric = (plus[apart] - minus[apart]) / (2 * STEP)
-        np.testing.assert_allclose(g[apart, j], numeric, atol=GRADIENT_ATOL)
+        np.testing.assert_allclose(g[apart, j][~kink], numeric[~kink], atol=GRADIENT_ATOL)
