@@ -388,7 +388,7 @@ class PlannerConfig:
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish_search: SearchSettings = field(
-        default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=0)
+        default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
     )
     polish: bool = True
     max_restarts: int = 5

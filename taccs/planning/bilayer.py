@@ -193,8 +193,8 @@ def plan_bilayer(
                 progress=progress,
                 stage="layer1_refine",
             )
-            if found is not None and (chosen is None or found[0].value < chosen[0].value):
-                chosen = found
+            if found is not None and (chosen is None or found.target.value < chosen[0].value):
+                chosen = found.target, found.certificate
         if chosen is not None:
             break
         reason = cert.reason

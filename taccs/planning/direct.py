@@ -27,26 +27,30 @@ import dataclasses
 import heapq
 import logging
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_params
+from taccs.kinematics.self_motion import self_motion_variants
 from taccs.planning.certification import MotionCertificate, certify_target
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import (
     Refined,
     branch_of,
+    check_target,
     close_rows_at,
     evaluate_target,
     motion_clearance,
+    objective_value,
     refine_target,
 )
-from taccs.planning.screening import Start, branch_table, screen_starts
+from taccs.planning.screening import Start, branch_table, sampled_distance, screen_starts
 from taccs.planning.workspace import Workspace
-from taccs.settings import PlannerConfig
+from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["certified_best", "plan_direct"]
+__all__ = ["Found", "certified_best", "plan_direct"]
 
 logger = logging.getLogger(__name__)
 
@@ -64,6 +68,20 @@ _HOP_POSITION = 0.05
 _HOP_ANGLE = 0.15
 #: Hops stop after ``SearchSettings.hops`` in a row that did not improve, or after this many times that.
 _HOP_CAP = 4
+#: A blocked kinematic optimum is pushed from the clearest of its self-motion variants whose objective is
+#: within this fraction of its own (the objective is flat along most self-motions, the clearance is not).
+_TIE_TOLERANCE = 0.01
+#: Path samples per segment at which the variants' clearance is compared (envelope DI).
+_TIE_SAMPLES = 17
+
+
+class Found(NamedTuple):
+    """What :func:`certified_best` found: the best certified target, its certificate, and the lowest
+    objective of the kinematic optima it saw (no clearance constraint: what the clearance cost)."""
+
+    target: Refined
+    certificate: MotionCertificate
+    kinematic: float
 
 
 def certified_best(
@@ -75,7 +93,7 @@ def certified_best(
     kind: str = "eq8",
     progress: Progress | None = None,
     stage: str = "refine",
-) -> tuple[Refined, MotionCertificate] | None:
+) -> Found | None:
     """The best certified target reachable from the starts by refinement (or a start itself).
 
     Every start is first refined on the kinematic problem alone (cheap). Candidates are then taken in
@@ -86,7 +104,7 @@ def certified_best(
     clearance was active, perturbation restarts from it follow (:func:`_hop`, ``SearchSettings.hops``).
 
     Returns:
-        (the target, its certificate), or None when nothing could be certified.
+        The target, its certificate and the least kinematic optimum, or None when nothing was certified.
     """
     obj, margin = config.objective, config.search.margin
     level = ws.problem.clearance_threshold + 0.5 * margin
@@ -119,12 +137,15 @@ def certified_best(
                 blocked[hit] = (blocked[hit][0], blocked[hit][1] + 1)
             elif (least := motion_clearance(ws, r.q, config.refine, margin)) < level:
                 blocked.append((r.q, 1))
+                q_push = _clearest_variant(ws, obj, r, kind)
+                if q_push is not r.q:
+                    least = motion_clearance(ws, q_push, config.refine, margin)
                 if n_pushed < config.search.pushes and least >= ws.problem.clearance_threshold - _PUSH_DEPTH:
                     n_pushed += 1
                     # A shallow collision: the blocked optimum itself, pushed out of it. The constrained
                     # optimum is often just beside the kinematic one (an obstacle across its sweep).
                     push = dataclasses.replace(config.refine, rounds=min(config.refine.rounds, _PUSH_ROUNDS))
-                    rc = refine_target(ws, r.q, obj, push, kind=kind, margin=margin)
+                    rc = refine_target(ws, q_push, obj, push, kind=kind, margin=margin)
                     count += 1
                     heapq.heappush(queue, (rc.value, count, "constrained", rc, start))
             else:
@@ -155,9 +176,39 @@ def certified_best(
                 start.value,
             )
             if n_constrained and config.search.hops and active:
-                return _hop(ws, config, r, cert, kind, rng)
-            return r, cert
+                r, cert = _hop(ws, config, r, cert, kind, rng)
+            return Found(r, cert, min(best_free, r.value))
     return None
+
+
+def _clearest_variant(ws: Workspace, objective: ObjectiveSettings, r: Refined, kind: str) -> np.ndarray:
+    """Of target ``r``'s self-motion variants (:func:`taccs.kinematics.self_motion.self_motion_variants`)
+    that meet the kinematic constraints and whose objective is within ``_TIE_TOLERANCE`` of ``r``'s, the one
+    whose straight motions stay farthest from the obstacles; ``r.q`` itself (the same object) if that is it.
+
+    The kinematic refinement ends anywhere on a flat self-motion; the clearance decides which point of it
+    leads to the best constrained optimum (on scene A, the clearest point of the first blocked optimum is
+    pushed to the optimum in one refinement, the point the refinement happened to end at to +10 %).
+    """
+    p = ws.problem
+    variants = self_motion_variants(r.q)
+    inside = np.all((variants >= p.joint_lower) & (variants <= p.joint_upper), axis=1)
+    inside[0] = True
+    variants = variants[inside]
+    values = objective_value(ws, variants, objective, kind)[0]
+    keep = values <= r.value + _TIE_TOLERANCE * abs(r.value)
+    keep[0] = True
+    variants = variants[keep]
+    if len(variants) == 1:
+        return r.q
+    cap = p.clearance_threshold + 0.5
+    d = sampled_distance(ws, variants, _TIE_SAMPLES, cap)
+    for i in np.argsort(-d, kind="stable"):
+        if i == 0 or d[i] <= d[0]:
+            return r.q
+        if not check_target(ws, variants[i]):
+            return variants[i]
+    return r.q
 
 
 def _hop(
@@ -255,14 +306,19 @@ def plan_direct(
             "method 'viapoints')",
             constraint="clearance",
         )
-    r, cert = best
+    r, cert = best.target, best.certificate
     return Solution(
         q_target=r.q,
         times=r.times,
         objective=r.value,
         certificate=cert,
         branch=branch_of(ws, r.q),
-        objectives={"screen": {"best": starts[0].value}, "refined": {"value": r.value}},
+        objectives={
+            "screen": {"best": starts[0].value},
+            "refined": {"value": r.value},
+            # Without the clearance constraints: how much the obstacles cost (the via-point method's cue).
+            "kinematic": {"value": best.kinematic},
+        },
         iterations={"refinements": len(starts)},
         stats={"poses": screen.n_poses, "starts": len(starts)},
     )

@@ -40,6 +40,7 @@ __all__ = [
     "exact_clear",
     "sample_poses",
     "sampled_clear",
+    "sampled_distance",
     "screen_starts",
     "target_clear",
 ]
@@ -173,6 +174,18 @@ def _motion_samples(q_start: NDArray[np.float64], q_targets: NDArray[np.float64]
         ],
         axis=1,
     )
+
+
+def sampled_distance(
+    ws: Workspace, q_targets: NDArray[np.float64], n_samples: int, cap: float
+) -> NDArray[np.float64]:
+    """The least envelope DI [m] at ``n_samples`` path samples of both segments, per target (K,), capped
+    at ``cap``. A screen's measure, not a certificate (:func:`sampled_clear`)."""
+    if q_targets.shape[0] == 0:
+        return np.zeros(0)
+    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
+    d = ws.clearance.distance_batch(configs.reshape(-1, configs.shape[-1]), cap=cap).distance
+    return np.minimum(d.reshape(len(q_targets), -1).min(axis=1), cap)
 
 
 def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:

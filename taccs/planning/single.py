@@ -140,8 +140,8 @@ def plan_single(
             progress=progress,
             stage="single_refine",
         )
-        if found is not None and (best is None or found[0].value < best[2]):
-            r, cert = found
+        if found is not None and (best is None or found.target.value < best[2]):
+            r, cert = found.target, found.certificate
             best = (r.q, r.times, r.value, cert)
     if best is None:
         # The PSO's own result failed the certificate between samples: its other personal bests, in order.
