@@ -148,8 +148,9 @@ class SearchSettings:
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ).
         pushes: at most this many kinematic optima whose motions collide by little (0.3 m beyond the
-            threshold at most) are also pushed out of the collision themselves, best first (an obstacle
-            across the optimal sweep often leaves the constrained optimum just beside the kinematic one).
+            threshold at most) are also pushed out of the collision themselves, best first, each from the
+            clearest point of its self-motions (an obstacle across the optimal sweep often leaves the
+            constrained optimum just beside the kinematic one).
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
             that the certificate between samples has room; a plan whose clearance constraint is active ends
             within about this much of the threshold.

@@ -342,14 +342,17 @@ def test_searches_name_the_constraint_themselves(case1, method: str) -> None:
         assert info.value.constraint == constraint
 
 
-def test_direct_where_an_obstacle_decides_the_optimum() -> None:
+# Seed 4 (default) and seed 0 (single) ended 10.5 % above the optimum before blocked kinematic optima were
+# pushed from their clearest self-motion (taccs.kinematics.self_motion).
+@pytest.mark.parametrize(("method", "seed"), [("direct", 0), ("direct", 4), ("single", 0)])
+def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) -> None:
     """Scene A: an obstacle across case 1's optimal sweep. The clearance is active at the optimum, so the plan
     is at the best known within the target gap and its exact clearance is within a few mm of the threshold."""
     import taccs.planning.api as api
     from taccs.case import load_case
 
     case = load_case("sceneA_blocked_sweep")
-    plan = api.plan(case, seed=0)
+    plan = api.plan(case, method=method, seed=seed)
     _independent_check(case, plan)
     reference = _best_known("sceneA_blocked_sweep") or 9.706
     assert plan.F <= reference * (1 + DIRECT_RTOL)

@@ -21,8 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["SINGULAR_J5", "self_motion_variants"]
 
-#: A wrist whose J5 is within this of 0 [rad] is singular: its J4 and J6 axes coincide.
-SINGULAR_J5 = 1e-6
+#: A wrist whose J5 is within this of 0 [rad] is singular: its J4 and J6 axes coincide. Small, because the
+#: tie then moves frame 3 by up to |J5| x the reach (< 1e-9 m); the refinements end at J5 = 0 to round-off.
+SINGULAR_J5 = 1e-10
 
 # Joint indices in the 12-vector (arm 1's then arm 2's, each J1..J6).
 _A1_J4, _A1_J5, _A1_J6, _A2_J1, _A2_J4, _A2_J5, _A2_J6 = 3, 4, 5, 6, 9, 10, 11
