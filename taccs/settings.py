@@ -146,8 +146,9 @@ class SearchSettings:
             (:func:`taccs.planning.direct.certified_best`) stop after this many in a row found nothing
             better (and after four times as many in all); 0: none.
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
-            constraints from up to this many of the starts that lead to it (their constrained optima differ).
-        pushes: at most this many kinematic optima whose motions collide by little (0.3 m beyond the
+            constraints from up to this many of the starts that lead to it (their constrained optima differ),
+            alternately the lowest clear start and the lowest colliding one.
+        pushes: at most this many kinematic optima whose motions collide by little (0.15 m beyond the
             threshold at most) are also pushed out of the collision themselves, best first, each from the
             clearest point of its self-motions (an obstacle across the optimal sweep often leaves the
             constrained optimum just beside the kinematic one).

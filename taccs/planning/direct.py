@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import dataclasses
 import heapq
+import itertools
 import logging
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_params
@@ -46,7 +48,13 @@ from taccs.planning.refine import (
     objective_value,
     refine_target,
 )
-from taccs.planning.screening import Start, branch_table, sampled_distance, screen_starts
+from taccs.planning.screening import (
+    Start,
+    branch_table,
+    sampled_clear,
+    sampled_distance,
+    screen_starts,
+)
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
@@ -59,8 +67,9 @@ Progress = Callable[[str, int, float], None]
 #: Refinements of one start after a failed certificate (each imposes the failing sample).
 _RECERTIFY_ROUNDS = 3
 #: A kinematic optimum colliding by at most this much beyond the threshold is also pushed out of the
-#: collision directly [m] (deeper ones take many trust-region steps and rarely lead anywhere better).
-_PUSH_DEPTH = 0.3
+#: collision directly [m] (deeper ones take many trust-region steps, each with the rows of every overlapping
+#: pair: one from 0.29 m beyond took 20 s and never got clear).
+_PUSH_DEPTH = 0.15
 #: Trust-region steps of such a push at most (``SearchSettings.pushes`` says how many pushes).
 _PUSH_ROUNDS = 8
 #: Perturbation of a hop: this fraction of the box for the frame-2 position, this many rad for its angles.
@@ -108,35 +117,29 @@ def certified_best(
     """
     obj, margin = config.objective, config.search.margin
     level = ws.problem.clearance_threshold + 0.5 * margin
-    queue: list[tuple[float, int, str, Refined, Start]] = []
-    best_free = np.inf
+    queue: list[tuple[float, int, str, Refined, int]] = []  # (value, order, what, target, start index)
+    free: list[Refined] = []
     for k, start in enumerate(starts):
-        r = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, clearance=False)
-        heapq.heappush(queue, (r.value, 2 * k, "free", r, start))
-        if r.ok:
-            best_free = min(best_free, r.value)
-        heapq.heappush(
-            queue, (start.value, 2 * k + 1, "start", evaluate_target(ws, start.q, obj, kind), start)
-        )
+        free.append(refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, clearance=False))
+        heapq.heappush(queue, (free[k].value, 2 * k, "free", free[k], k))
+        heapq.heappush(queue, (start.value, 2 * k + 1, "start", evaluate_target(ws, start.q, obj, kind), k))
         if progress is not None:
             progress(stage, k + 1, queue[0][0])
+    best_free = min((r.value for r in free if r.ok), default=np.inf)
+    clear = sampled_clear(ws, np.array([s.q for s in starts]).reshape(-1, 12), config.search.screen_samples)
     seen: list[np.ndarray] = []
-    blocked: list[tuple[np.ndarray, int]] = []  # colliding kinematic optima, and how often they were tried
+    blocked: list[np.ndarray] = []  # kinematic optima whose motions collide
     count = len(queue)
     n_constrained = n_pushed = 0
     while queue:
-        _, _, what, r, start = heapq.heappop(queue)
+        _, _, what, r, k = heapq.heappop(queue)
         if not r.ok:
             continue
         if what == "free":
-            hit = next((k for k, (q, _) in enumerate(blocked) if np.allclose(r.q, q, atol=1e-9)), None)
-            if hit is not None:
-                # The same colliding optimum from another start: its constrained optimum may differ.
-                if blocked[hit][1] >= config.search.constrained_per_basin:
-                    continue
-                blocked[hit] = (blocked[hit][0], blocked[hit][1] + 1)
-            elif (least := motion_clearance(ws, r.q, config.refine, margin)) < level:
-                blocked.append((r.q, 1))
+            if any(np.allclose(r.q, q, atol=1e-9) for q in blocked):
+                continue  # its constrained refinements are in the queue
+            if (least := motion_clearance(ws, r.q, config.refine, margin)) < level:
+                blocked.append(r.q)
                 q_push = _clearest_variant(ws, obj, r, kind)
                 if q_push is not r.q:
                     least = motion_clearance(ws, q_push, config.refine, margin)
@@ -147,16 +150,17 @@ def certified_best(
                     push = dataclasses.replace(config.refine, rounds=min(config.refine.rounds, _PUSH_ROUNDS))
                     rc = refine_target(ws, q_push, obj, push, kind=kind, margin=margin)
                     count += 1
-                    heapq.heappush(queue, (rc.value, count, "constrained", rc, start))
-            else:
-                hit = -1
-            if hit != -1:
-                if n_constrained >= config.search.max_constrained:
-                    continue
-                n_constrained += 1
-                rc = refine_target(ws, start.q, obj, config.refine, kind=kind, margin=margin, hint=r.q)
-                count += 1
-                heapq.heappush(queue, (rc.value, count, "constrained", rc, start))
+                    heapq.heappush(queue, (rc.value, count, "constrained", rc, k))
+                # Refined with the clearance from starts that lead to it (their constrained optima differ).
+                group = [j for j, f in enumerate(free) if f.ok and np.allclose(f.q, r.q, atol=1e-9)]
+                for j in _constrained_starts(group, starts, clear)[: config.search.constrained_per_basin]:
+                    if n_constrained >= config.search.max_constrained:
+                        break
+                    n_constrained += 1
+                    q0 = starts[j].q
+                    rc = refine_target(ws, q0, obj, config.refine, kind=kind, margin=margin, hint=r.q)
+                    count += 1
+                    heapq.heappush(queue, (rc.value, count, "constrained", rc, j))
                 continue
         if any(np.allclose(r.q, q, atol=1e-9) for q in seen):
             continue
@@ -172,13 +176,31 @@ def certified_best(
                 "certified %.6f (%s, from a start of branch %s, screen value %.6f)",
                 r.value,
                 what,
-                start.branch,
-                start.value,
+                starts[k].branch,
+                starts[k].value,
             )
             if n_constrained and config.search.hops and active:
                 r, cert = _hop(ws, config, r, cert, kind, rng)
             return Found(r, cert, min(best_free, r.value))
     return None
+
+
+def _constrained_starts(group: list[int], starts: list[Start], clear: NDArray[np.bool_]) -> list[int]:
+    """The order in which the starts ``group`` of one blocked kinematic optimum are refined with the
+    clearance: the lowest start whose motion is clear at the screen's samples, then the lowest of the others,
+    and so on alternately.
+
+    A clear start keeps its refinement clear from the first step; a colliding one (a bi-layer swarm's starts
+    are clear at their targets only) must first be restored, which often fails, but the lowest of them lies
+    nearest the optimum. Scene B's bi-layer (seed 4) lost its budget to three colliding starts and ended
+    +8.7 %; refining only clear starts cost scene A's bi-layer the one that led to its optimum.
+    """
+    by_value = sorted(group, key=lambda j: starts[j].value)
+    ordered = [[j for j in by_value if clear[j]], [j for j in by_value if not clear[j]]]
+    out = []
+    for pair in itertools.zip_longest(*ordered):
+        out.extend(j for j in pair if j is not None)
+    return out
 
 
 def _clearest_variant(ws: Workspace, objective: ObjectiveSettings, r: Refined, kind: str) -> np.ndarray:
