@@ -11,6 +11,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from pinocchio_frames import pin_poses
 from scipy.spatial.transform import Rotation
 
 from taccs.errors import InvalidTransformError, RobotDescriptionError
@@ -52,30 +53,15 @@ def robot():
     return load_robot()
 
 
-def _pin_poses(robot, q12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio's T_2_in_1 and T_3_in_1 for rows of q12 (forwardKinematics + updateFramePlacements)."""
-    model = robot.model
-    data = model.createData()
-    f1, f2, f3 = (model.getFrameId(n) for n in ("base", "arm1_ee", "arm2_ee"))
-    out2, out3 = [], []
-    for q in np.atleast_2d(q12):
-        pin.forwardKinematics(model, data, robot.to_pinocchio_q(q))
-        pin.updateFramePlacements(model, data)
-        oM1 = data.oMf[f1]
-        out2.append(oM1.actInv(data.oMf[f2]).homogeneous)
-        out3.append(oM1.actInv(data.oMf[f3]).homogeneous)
-    return np.array(out2), np.array(out3)
-
-
 def _pin_arm_pose(robot, arm: str, q6: np.ndarray) -> np.ndarray:
     """Pinocchio pose of an arm's end frame in its base frame, (N, 6) -> (N, 4, 4); the other arm at 0."""
     q6 = np.atleast_2d(q6)
     q12 = np.zeros((q6.shape[0], 12))
     if arm == "arm1":
         q12[:, :6] = q6
-        return _pin_poses(robot, q12)[0]
+        return pin_poses(robot, q12)[0]
     q12[:, 6:] = q6
-    T2, T3 = _pin_poses(robot, q12)
+    T2, T3 = pin_poses(robot, q12)
     return inverse_transform(T2) @ T3
 
 
@@ -130,7 +116,7 @@ def test_exp_twist_matches_pinocchio_exp6():
 def test_fk_matches_pinocchio(robot):
     rng = np.random.default_rng(2)
     q12 = rng.uniform(-np.pi, np.pi, (300, 12))
-    T2_pin, T3_pin = _pin_poses(robot, q12)
+    T2_pin, T3_pin = pin_poses(robot, q12)
     T2, T3 = robot.fk(q12)
     assert np.abs(T2 - T2_pin).max() < FK_TOL
     assert np.abs(T3 - T3_pin).max() < FK_TOL
@@ -454,7 +440,7 @@ def test_taccs_ik_round_trip(robot):
     dist = np.where(valid, angle_distance(qb, q12[:, None]).max(-1), np.inf)
     assert dist.min(axis=1).max() < Q_TOL
     idx = np.nonzero(valid)
-    T2s, T3s = _pin_poses(robot, qb[idx][::37])
+    T2s, T3s = pin_poses(robot, qb[idx][::37])
     for Ts, Tt in ((T2s, T2[idx[0]][::37]), (T3s, T3[idx[0]][::37])):
         pe, re = _pose_error(Ts, Tt)
         assert pe < POSE_TOL and re < POSE_TOL

@@ -8,10 +8,10 @@ must grow by the extra tie, and a shift that is not a self-motion must move fram
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pinocchio_frames import pin_poses
 
 from taccs.kinematics.robot import load_robot
 from taccs.kinematics.self_motion import SINGULAR_J5, self_motion_variants
@@ -23,19 +23,6 @@ POSE_TOL = 1e-9
 @pytest.fixture(scope="module")
 def robot():
     return load_robot()
-
-
-def _pin_frames(robot, q12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    model = robot.model
-    data = model.createData()
-    f1, f2, f3 = (model.getFrameId(n) for n in ("base", "arm1_ee", "arm2_ee"))
-    out2, out3 = [], []
-    for q in np.atleast_2d(q12):
-        pin.forwardKinematics(model, data, robot.to_pinocchio_q(q))
-        pin.updateFramePlacements(model, data)
-        out2.append(data.oMf[f1].actInv(data.oMf[f2]).homogeneous)
-        out3.append(data.oMf[f1].actInv(data.oMf[f3]).homogeneous)
-    return np.array(out2), np.array(out3)
 
 
 angles = st.lists(st.floats(-np.pi, np.pi), min_size=12, max_size=12)
@@ -54,7 +41,7 @@ def test_variants_keep_frame3_pose(robot, q, singular1, singular2, steps):
     assert v.shape == (steps**n_ties, 12)
     np.testing.assert_array_equal(v[0], q)
     assert np.all(np.abs(v[1:]) <= np.pi + 1e-12)
-    T2, T3 = _pin_frames(robot, v)
+    T2, T3 = pin_poses(robot, v)
     np.testing.assert_allclose(T3, np.broadcast_to(T3[0], T3.shape), atol=POSE_TOL)
     # Frame 2 only turns about arm 1's flange axis: its position stays.
     np.testing.assert_allclose(T2[:, :3, 3], np.broadcast_to(T2[0, :3, 3], (len(v), 3)), atol=POSE_TOL)
@@ -68,7 +55,7 @@ def test_a_shift_that_is_no_self_motion_moves_frame3(robot):
     moved = q.copy()
     moved[3] += 0.5
     moved[6] -= 0.5
-    _, T3 = _pin_frames(robot, np.stack([q, moved]))
+    _, T3 = pin_poses(robot, np.stack([q, moved]))
     assert np.abs(T3[1] - T3[0]).max() > 1e-2
     assert self_motion_variants(q, 4).shape == (4, 12)  # only the J6 / arm-2 J1 tie
 
