@@ -32,6 +32,12 @@ Routes (each result says which one found it):
 3. ``de``: scipy's differential evolution over the six frame-2 variables (the value of a pose is its best
    IK branch pair that passes the coarse screen), its best pose polished by SLSQP.
 4. ``hop``: basin hopping from the incumbent: arm-1 joints perturbed, arm 2 by IK on every branch, SLSQP.
+5. ``candidate`` (``--candidates``): the target ``q_target`` of plan files (``taccs.plan/1`` or ``/2``, read
+   here with ``json``, nothing imported from ``taccs.planning``) of the case the plan names. Each is first
+   verified from scratch exactly like a reported optimum (below) and, if it passes, kept as found as it is;
+   then it is a start of SLSQP (and of DE's population, and hops start from it if it is the incumbent). The
+   JSON entry lists every candidate's own check (``candidates``) and, when the best came from one, its file
+   (``candidate_file``). Candidates run first in each objective and are not cut by ``--time-budget``.
 
 Every reported optimum is re-verified from scratch: FK residual < 1e-9 (position [m] and rotation [rad]),
 joint limits, the frame-2 box, times and F recomputed from the closed forms, and Coal distances at dense
@@ -42,6 +48,8 @@ Example (about 3-4 minutes per case on one core)::
 
     OPENBLAS_NUM_THREADS=1 python scripts/best_known.py --out docs/results/best_known.json
     python scripts/best_known.py --cases configs/case1.yaml --samples 4000 --starts 4 --de-iter 0 --hops 0
+    python scripts/best_known.py --cases configs/scenes/sceneC_under_shelf.yaml --objectives F \
+        --candidates plan.json --merge --out docs/results/best_known.json
 """
 
 from __future__ import annotations
@@ -550,6 +558,100 @@ def verify(
 _CASES: dict[int, Any] = {}  # ExactModel id -> its case, for the project's second opinion only
 
 
+# ------------------------------------------------------------------------------------------- candidates
+#: Plan file formats whose ``q_target`` this script takes (``taccs.planning.result.FORMATS``, not imported).
+PLAN_FORMATS = ("taccs.plan/1", "taccs.plan/2")
+
+
+class CandidateFileError(ValueError):
+    """A candidate plan file that cannot be read or lacks a usable field (the message names both)."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """The target configuration of one plan file, and what the file claims about it (not trusted)."""
+
+    path: str
+    case_name: str
+    q: NDArray[np.float64]
+    q_start: NDArray[np.float64] | None
+    method: str | None
+    seed: int | None
+    claimed_F: float | None
+
+
+def _numbers(v: Any, n: int) -> bool:
+    return (
+        isinstance(v, list)
+        and len(v) == n
+        and all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+    )
+
+
+def _short(v: Any) -> str:
+    text = json.dumps(v) if not isinstance(v, str) else repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def load_candidate(path: str | Path) -> Candidate:
+    """The candidate of a plan file (``taccs.save_plan`` / ``Plan.to_json`` / ``taccs plan --out``).
+
+    Only the format, ``case.name`` and ``q_target`` (12 finite numbers [rad]) are required; ``q_start``,
+    ``F``, ``method`` and ``seed`` are read when present, for the report only (every number that matters
+    is recomputed from ``q_target``).
+
+    Raises:
+        CandidateFileError: the file is missing, unreadable, not JSON, or a field is missing or malformed.
+    """
+    src = str(path)
+
+    def fail(msg: str) -> None:
+        raise CandidateFileError(f"candidate {src}: {msg}")
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        fail(f"cannot read the plan file: {exc.strerror or exc}")
+    except UnicodeDecodeError as exc:
+        fail(f"not a text file: byte {exc.start} is not UTF-8")
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        fail(f"not valid JSON (line {exc.lineno}, column {exc.colno}): {exc.msg}")
+    if not isinstance(doc, dict):
+        fail(f"expected a JSON object (a taccs plan), got {type(doc).__name__}")
+    if doc.get("format") not in PLAN_FORMATS:
+        fail(f"field format: expected one of {', '.join(PLAN_FORMATS)}, got {_short(doc.get('format'))}")
+    case = doc.get("case")
+    if not isinstance(case, dict) or not isinstance(case.get("name"), str) or not case["name"]:
+        got = case.get("name") if isinstance(case, dict) else case
+        fail(f"field case.name: must name the plan's case, got {_short(got)}")
+    if "q_target" not in doc:
+        fail("field q_target: missing")
+    if not _numbers(doc["q_target"], 12):
+        fail(f"field q_target: must be 12 finite numbers [rad], got {_short(doc['q_target'])}")
+    q_start = doc.get("q_start")
+    if q_start is not None and not _numbers(q_start, 12):
+        fail(f"field q_start: must be 12 finite numbers [rad], got {_short(q_start)}")
+    claimed = doc.get("F")
+    claimed = float(claimed) if isinstance(claimed, int | float) and not isinstance(claimed, bool) else None
+    seed = doc.get("seed")
+    return Candidate(
+        src,
+        case["name"],
+        np.array(doc["q_target"], float),
+        None if q_start is None else np.array(q_start, float),
+        doc.get("method") if isinstance(doc.get("method"), str) else None,
+        seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
+        claimed,
+    )
+
+
+def _repo_relative(path: str | Path) -> str:
+    p = Path(path).resolve()
+    return str(p.relative_to(_REPO)) if p.is_relative_to(_REPO) else str(path)
+
+
 # ------------------------------------------------------------------------------------------- the searcher
 @dataclass
 class Found:
@@ -559,6 +661,7 @@ class Found:
     value: float
     route: str
     start: str
+    source: str | None = None  # route ``candidate``: the plan file
 
 
 @dataclass
@@ -603,6 +706,8 @@ class Search:
         self.target_se3 = pin.SE3(self.lim.target)
         self.n_solves = {o: 0 for o in OBJECTIVES}
         self.wall: dict[str, float] = {}
+        #: per objective, the from-scratch check of every candidate and where its polish ended
+        self.candidate_reports: dict[str, list[dict[str, Any]]] = {o: [] for o in OBJECTIVES}
         self.t0 = time.perf_counter()
 
     # ------------------------------------------------------------------------------- feasibility screens
@@ -1027,7 +1132,70 @@ class Search:
                 out.append(np.asarray(q, float))
         return out
 
-    def run(self, objectives: list[str], others: list[NDArray] | None = None) -> None:
+    def candidate_route(self, objective: str, candidates: list[Candidate]) -> list[NDArray]:
+        """Verify each candidate from scratch (as :func:`describe` does), keep it if it passes, polish it.
+
+        Returns the candidates' configurations (as starts for DE).
+        """
+        s, lim, em = self.settings, self.lim, self.em
+        motion = objective != "fb1_target"
+        out = []
+        for i, cand in enumerate(candidates):
+            q = cand.q
+            t = time.perf_counter()
+            c1 = verify(em, lim, q, s.verify_step, True, project=True)
+            c4 = verify(em, lim, q, s.verify_step / 4, True)
+            ct = verify(em, lim, q, s.verify_step, False)
+            ok = (c1.ok and c4.ok) if motion else ct.ok
+            value = float(lim.value(objective, q))
+            tag = f"candidate#{i}"
+            if ok:
+                as_given = Found(q.copy(), value, "candidate", f"{tag} as given", cand.path)
+                self.found[objective].append(as_given)
+            polished = self.local_solve(objective, q, "candidate", tag)
+            if polished is not None:
+                polished.source = cand.path
+            t1, t2 = lim.times(q)
+            report = {
+                "file": _repo_relative(cand.path),
+                "method": cand.method,
+                "seed": cand.seed,
+                "F_claimed": cand.claimed_F,
+                "q_start_matches": None
+                if cand.q_start is None
+                else bool(np.abs(cand.q_start - lim.q_start).max() < 1e-9),
+                "value": value,
+                "F": float(lim.F(q)),
+                "T_A1": float(t1),
+                "T_A2": float(t2),
+                "verified": ok,
+                "failed_checks": sorted(set(c1.reasons + c4.reasons)) if motion else ct.reasons,
+                "fk_residual": {"position_m": c1.fk_pos_err, "rotation_rad": c1.fk_rot_err},
+                "min_clearance_mm": c4.min_clear * 1e3,
+                "min_clearance_pair": list(c4.min_clear_pair),
+                "min_clearance_project_model_mm": (c1.project_min_clear or math.nan) * 1e3,
+                "clearance_target_mm": ct.min_clear * 1e3,
+                "min_self_distance_mm": c4.min_self * 1e3,
+                "polished_value": None if polished is None else polished.value,
+            }
+            self.candidate_reports[objective].append(report)
+            claimed = "" if cand.claimed_F is None else f" (the file says F {cand.claimed_F:.6f})"
+            b = self.best(objective)
+            log(
+                f"    {objective} candidate {i} {report['file']}: {value:.6f}{claimed}, "
+                + ("verified" if ok else "NOT VERIFIED: " + "; ".join(report["failed_checks"]))
+                + f"; polished -> {'infeasible' if polished is None else f'{polished.value:.6f}'}"
+                f"  (best {b.value if b else math.nan:.6f}, {time.perf_counter() - t:.1f} s)"
+            )
+            out.append(q)
+        return out
+
+    def run(
+        self,
+        objectives: list[str],
+        others: list[NDArray] | None = None,
+        candidates: list[Candidate] | None = None,
+    ) -> None:
         s = self.settings
         log(f"{self.case.name}: sampling {s.samples} frame-2 poses")
         t = time.perf_counter()
@@ -1035,13 +1203,14 @@ class Search:
         log(f"  {len(qcand)} IK branch pairs within the limits ({time.perf_counter() - t:.1f} s)")
         for obj in objectives:
             self.t0 = time.perf_counter()  # the time budget is per objective
+            given = self.candidate_route(obj, candidates) if candidates else []
             starts = self.collect_starts(obj, qcand, s.starts)
             self.run_starts(obj, starts, "sample")
             cross = self.cross_starts(others or [])
             if cross:
                 log(f"  {obj}: {len(cross)} starts from the optima of other cases with this target")
                 self.run_starts(obj, cross, "cross")
-            self.de_route(obj, starts)
+            self.de_route(obj, [*given, *starts])
             self.hop_route(obj)
             b = self.best(obj)
             self.wall[obj] = time.perf_counter() - self.t0
@@ -1125,11 +1294,13 @@ def describe(search: Search, objective: str, settings: Settings) -> dict[str, An
         "dense_samples": [c1.n_samples, c4.n_samples],
         "route": best.route,
         "start": best.start,
+        **({"candidate_file": _repo_relative(best.source)} if best.source else {}),
         "restarts_reaching": len(reach),
         "routes_reaching": sorted({r.route.rstrip("0123456789") for r in reach}),
         "local_solves": search.n_solves[objective],
         "feasible_local_optima": len(found),
         "distinct_optima": distinct[:8],
+        **({"candidates": reports} if (reports := search.candidate_reports[objective]) else {}),
     }
 
 
@@ -1162,11 +1333,32 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="a best_known JSON: its optima that reach a case's target are also starts (route 'cross')",
     )
+    parser.add_argument(
+        "--candidates",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="FILE",
+        help="plan files (taccs plan --out): their q_target, verified from scratch, is a start for the case "
+        "the plan names (route 'candidate')",
+    )
     parser.add_argument("--out", type=Path, default=Path("out/best_known.json"))
     parser.add_argument(
         "--merge", action="store_true", help="update the cases in --out, keep its other cases"
     )
     args = parser.parse_args(argv)
+    try:
+        candidates = [load_candidate(f) for f in args.candidates]
+    except CandidateFileError as exc:
+        parser.error(str(exc))
+    cases = [load_case(path) for path in args.cases]
+    names = {c.name for c in cases}
+    for cand in candidates:
+        if cand.case_name not in names:
+            parser.error(
+                f"candidate {cand.path}: field case.name: {cand.case_name!r} is none of the --cases "
+                f"({', '.join(sorted(names))})"
+            )
     settings = Settings(
         samples=args.samples,
         starts=args.starts,
@@ -1200,6 +1392,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed",
         )
     }
+    budgets["candidates"] = [_repo_relative(f) for f in args.candidates]
     result: dict[str, Any] = {"format": "taccs.best_known/2", "cases": {}}
     if args.merge and args.out.is_file():
         old = json.loads(args.out.read_text())
@@ -1207,15 +1400,14 @@ def main(argv: list[str] | None = None) -> int:
             result = old
     result["versions"] = _versions()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    for path in args.cases:
-        case = load_case(path)
+    for path, case in zip(args.cases, cases, strict=True):
         t0 = time.perf_counter()
         search = Search(case, settings)
         others = []
         if args.seed_from is not None and args.seed_from.is_file():
             for c in json.loads(args.seed_from.read_text())["cases"].values():
                 others += [e["q_T"] for e in c.get("objectives", {}).values() if e]
-        search.run(list(args.objectives), others)
+        search.run(list(args.objectives), others, [c for c in candidates if c.case_name == case.name])
         entry: dict[str, Any] = {
             "case_file": str(Path(path).resolve().relative_to(_REPO))
             if Path(path).resolve().is_relative_to(_REPO)
@@ -1240,6 +1432,8 @@ def main(argv: list[str] | None = None) -> int:
                 if desc is not None:
                     summary = {k: desc[k] for k in ("value", "route", "restarts_reaching", "local_solves")}
                     summary.update(seed=budgets["seed"], wall_time_s=desc["wall_time_s"])
+                    if "candidates" in desc:
+                        summary["candidates"] = desc["candidates"]
                 old.setdefault("other_runs", []).append(summary)
                 desc = old
                 log(f"{case.name} {obj}: keeping the earlier {old['value']:.6f}")
