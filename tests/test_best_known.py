@@ -3,12 +3,18 @@
 Nothing here comes from ``scripts/best_known.py``: FK is Pinocchio's on the case's robot model, the times are
 the closed forms of the README ("Planning": peak |v| = 15 d / 8T, peak |a| = 10 d / (sqrt(3) T^2)), and the
 clearance is the project's Coal reference model at dense samples of both straight motions.
+
+The last tests run the script itself: its ``--candidates`` route on case 1 with tiny budgets, and its error
+on a malformed candidate file.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +26,8 @@ from taccs.collision.reference import exact_distance_batch, self_distance_pairs
 
 REPO = Path(__file__).resolve().parents[1]
 BEST = REPO / "docs" / "results" / "best_known.json"
+#: A planner's plan for case 1 (``taccs.plan(case1, method="single")``), written by ``Plan.to_json``.
+CASE1_PLAN = REPO / "docs" / "results" / "best_known_case1.plan.json"
 SCENES = sorted((REPO / "configs" / "scenes").glob("scene*.yaml"))  # the reference scenes (not viapoint_*)
 #: The largest joint step between two checked samples of a motion [rad] (0.5 deg).
 STEP = math.radians(0.5)
@@ -120,3 +128,86 @@ def test_scene_loads_with_a_verified_best_known(best: dict, path: Path) -> None:
 
 def test_at_least_three_scenes() -> None:
     assert len(SCENES) >= 3
+
+
+# ------------------------------------------------------------------------------------- the candidate route
+@pytest.fixture(scope="module")
+def best_known_script():
+    spec = importlib.util.spec_from_file_location("best_known_script", REPO / "scripts" / "best_known.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    yield module
+    sys.modules.pop(spec.name, None)
+
+
+#: Tiny budgets: no sampled starts are solved (time budget 0), no DE, no hops.
+TINY = [
+    "--cases", str(REPO / "configs" / "case1.yaml"), "--objectives", "F", "--samples", "20",
+    "--screen-budget", "1", "--starts", "1", "--de-iter", "0", "--hops", "0", "--time-budget", "0",
+    "--maxiter", "30", "--solve-cap", "3",
+]  # fmt: skip
+
+
+def test_candidate_route_verifies_and_reports_a_plan(best_known_script, tmp_path: Path) -> None:
+    out = tmp_path / "bk.json"
+    assert best_known_script.main([*TINY, "--candidates", str(CASE1_PLAN), "--out", str(out)]) == 0
+    plan = json.loads(CASE1_PLAN.read_text())
+    entry = json.loads(out.read_text())["cases"]["case1"]["objectives"]["F"]
+    (report,) = entry["candidates"]
+    assert report["file"] == "docs/results/best_known_case1.plan.json"
+    assert report["method"] == plan["method"] and report["q_start_matches"]
+    # the script's own numbers for the plan's q_target: verified, and F as the planner claims it
+    assert report["verified"] and report["failed_checks"] == []
+    assert report["F"] == pytest.approx(plan["F"], abs=1e-9) and report["F_claimed"] == plan["F"]
+    assert report["min_clearance_mm"] >= 50.0 and report["min_clearance_project_model_mm"] >= 50.0
+    assert report["fk_residual"]["position_m"] < 1e-9
+    # the only route that ran: the best is the candidate (as given or polished), re-verified
+    assert entry["route"] == "candidate"
+    assert entry["candidate_file"] == "docs/results/best_known_case1.plan.json"
+    assert entry["verified"] and entry["value"] <= report["F"] + 1e-12
+    assert report["polished_value"] is None or entry["value"] <= report["polished_value"] + 1e-12
+    assert entry["search"]["candidates"] == ["docs/results/best_known_case1.plan.json"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda d: d.pop("q_target"), "field q_target: missing"),
+        (lambda d: d.update(q_target=d["q_target"][:11]), "field q_target: must be 12 finite numbers"),
+        (lambda d: d.update(q_target=[*d["q_target"][:11], "x"]), "field q_target: must be 12 finite"),
+        (lambda d: d.update(format="taccs.best_known/2"), "field format: expected one of taccs.plan/1"),
+        (lambda d: d.update(case={"path": "x.yaml"}), "field case.name: must name the plan's case"),
+        (lambda d: d["case"].update(name="case9"), "field case.name: 'case9' is none of the --cases"),
+    ],
+)
+def test_malformed_candidate_names_file_and_field(
+    best_known_script, tmp_path: Path, capsys, edit, field: str
+) -> None:
+    doc = json.loads(CASE1_PLAN.read_text())
+    edit(doc)
+    bad = tmp_path / "bad.plan.json"
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(SystemExit) as exc:
+        best_known_script.main([*TINY, "--candidates", str(bad), "--out", str(tmp_path / "bk.json")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert f"candidate {bad}: {field}" in err
+    assert not (tmp_path / "bk.json").exists()  # nothing searched, nothing written
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (None, "cannot read the plan file"),
+        ("{", "not valid JSON (line 1"),
+        ("[1, 2]", "expected a JSON object"),
+    ],
+)
+def test_unreadable_candidate_file(best_known_script, tmp_path: Path, text: str | None, message: str) -> None:
+    path = tmp_path / "candidate.json"
+    if text is not None:
+        path.write_text(text)
+    expected = "candidate .*candidate.json: " + re.escape(message)
+    with pytest.raises(best_known_script.CandidateFileError, match=expected):
+        best_known_script.load_candidate(path)
