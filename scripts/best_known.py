@@ -1177,6 +1177,7 @@ class Search:
                 "clearance_target_mm": ct.min_clear * 1e3,
                 "min_self_distance_mm": c4.min_self * 1e3,
                 "polished_value": None if polished is None else polished.value,
+                "q_T": [float(x) for x in q],
             }
             self.candidate_reports[objective].append(report)
             claimed = "" if cand.claimed_F is None else f" (the file says F {cand.claimed_F:.6f})"
