@@ -35,7 +35,7 @@ Routes (each result says which one found it):
 5. ``candidate`` (``--candidates``): the target ``q_target`` of plan files (``taccs.plan/1`` or ``/2``, read
    here with ``json``, nothing imported from ``taccs.planning``) of the case the plan names. Each is first
    verified from scratch exactly like a reported optimum (below) and, if it passes, kept as found as it is;
-   then it is a start of SLSQP (and of DE's population, and hops start from it if it is the incumbent). The
+   then it is a start of SLSQP (not of DE; hops start from it when it is the incumbent). The
    JSON entry lists every candidate's own check (``candidates``) and, when the best came from one, its file
    (``candidate_file``). Candidates run first in each objective and are not cut by ``--time-budget``.
 
@@ -57,6 +57,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -648,7 +649,8 @@ def load_candidate(path: str | Path) -> Candidate:
 
 
 def _repo_relative(path: str | Path) -> str:
-    p = Path(path).resolve()
+    """``path`` relative to the repository if inside it (as given: symbolic links are not followed)."""
+    p = Path(os.path.abspath(path))
     return str(p.relative_to(_REPO)) if p.is_relative_to(_REPO) else str(path)
 
 
@@ -1132,14 +1134,10 @@ class Search:
                 out.append(np.asarray(q, float))
         return out
 
-    def candidate_route(self, objective: str, candidates: list[Candidate]) -> list[NDArray]:
-        """Verify each candidate from scratch (as :func:`describe` does), keep it if it passes, polish it.
-
-        Returns the candidates' configurations (as starts for DE).
-        """
+    def candidate_route(self, objective: str, candidates: list[Candidate]) -> None:
+        """Verify each candidate from scratch (as :func:`describe` does), keep it if it passes, polish it."""
         s, lim, em = self.settings, self.lim, self.em
         motion = objective != "fb1_target"
-        out = []
         for i, cand in enumerate(candidates):
             q = cand.q
             t = time.perf_counter()
@@ -1188,8 +1186,6 @@ class Search:
                 + f"; polished -> {'infeasible' if polished is None else f'{polished.value:.6f}'}"
                 f"  (best {b.value if b else math.nan:.6f}, {time.perf_counter() - t:.1f} s)"
             )
-            out.append(q)
-        return out
 
     def run(
         self,
@@ -1204,14 +1200,15 @@ class Search:
         log(f"  {len(qcand)} IK branch pairs within the limits ({time.perf_counter() - t:.1f} s)")
         for obj in objectives:
             self.t0 = time.perf_counter()  # the time budget is per objective
-            given = self.candidate_route(obj, candidates) if candidates else []
+            if candidates:
+                self.candidate_route(obj, candidates)
             starts = self.collect_starts(obj, qcand, s.starts)
             self.run_starts(obj, starts, "sample")
             cross = self.cross_starts(others or [])
             if cross:
                 log(f"  {obj}: {len(cross)} starts from the optima of other cases with this target")
                 self.run_starts(obj, cross, "cross")
-            self.de_route(obj, [*given, *starts])
+            self.de_route(obj, starts)  # not seeded with the candidates: DE's results stay its own
             self.hop_route(obj)
             b = self.best(obj)
             self.wall[obj] = time.perf_counter() - self.t0
@@ -1409,12 +1406,7 @@ def main(argv: list[str] | None = None) -> int:
             for c in json.loads(args.seed_from.read_text())["cases"].values():
                 others += [e["q_T"] for e in c.get("objectives", {}).values() if e]
         search.run(list(args.objectives), others, [c for c in candidates if c.case_name == case.name])
-        entry: dict[str, Any] = {
-            "case_file": str(Path(path).resolve().relative_to(_REPO))
-            if Path(path).resolve().is_relative_to(_REPO)
-            else str(path),
-            "objectives": {},
-        }
+        entry: dict[str, Any] = {"case_file": _repo_relative(path), "objectives": {}}
         previous = result["cases"].get(case.name, {}).get("objectives", {}) if args.merge else {}
         entry["objectives"] = {k: v for k, v in previous.items() if k not in args.objectives}
         for obj in args.objectives:
@@ -1438,6 +1430,12 @@ def main(argv: list[str] | None = None) -> int:
                 old.setdefault("other_runs", []).append(summary)
                 desc = old
                 log(f"{case.name} {obj}: keeping the earlier {old['value']:.6f}")
+            elif old and old.get("verified") and desc is not None:
+                # this run's optimum is lower: note the entry it replaces
+                replaced = {k: old.get(k) for k in ("value", "route", "restarts_reaching", "local_solves")}
+                replaced.update(seed=old.get("search", {}).get("seed"), wall_time_s=old.get("wall_time_s"))
+                desc["replaces"] = [replaced, *old.get("replaces", [])]
+                log(f"{case.name} {obj}: {desc['value']:.6f} replaces the earlier {old['value']:.6f}")
             entry["objectives"][obj] = desc
             if desc is None:
                 log(f"{case.name} {obj}: no feasible solution found")
