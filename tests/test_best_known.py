@@ -26,7 +26,7 @@ from taccs.collision.reference import exact_distance_batch, self_distance_pairs
 
 REPO = Path(__file__).resolve().parents[1]
 BEST = REPO / "docs" / "results" / "best_known.json"
-#: A planner's plan for case 1 (``taccs.plan(case1, method="single")``), written by ``Plan.to_json``.
+#: A taccs plan file for case 1 (``Plan.to_json``; method "single", F 9.759655): the candidate.
 CASE1_PLAN = REPO / "docs" / "results" / "best_known_case1.plan.json"
 SCENES = sorted((REPO / "configs" / "scenes").glob("scene*.yaml"))  # the reference scenes (not viapoint_*)
 #: The largest joint step between two checked samples of a motion [rad] (0.5 deg).
