@@ -12,6 +12,7 @@ Example::
 
     OPENBLAS_NUM_THREADS=1 python scripts/optimality.py --seeds 30 --out out/optimality
     python scripts/optimality.py --cases case1 --methods direct --seeds 5
+    python scripts/optimality.py --runs out/a/runs.csv out/b/runs.csv --out out/ab   # summarise, plan nothing
 """
 
 from __future__ import annotations
@@ -64,15 +65,45 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 per case and method")
     parser.add_argument("--best-known", type=Path, default=_REPO / "docs" / "results" / "best_known.json")
     parser.add_argument("--out", type=Path, default=Path("out/optimality"))
+    parser.add_argument(
+        "--runs",
+        nargs="+",
+        type=Path,
+        help="plan nothing: summarise these runs.csv files (of earlier runs) against --best-known",
+    )
     args = parser.parse_args(argv)
-
-    import taccs
-    from taccs.errors import PlanningError
-    from taccs.planning.api import plan
-    from taccs.planning.result import software_versions
 
     best = _best_known(args.best_known)
     args.out.mkdir(parents=True, exist_ok=True)
+    rows = _read_runs(args.runs) if args.runs else _run(args)
+    with (args.out / "runs.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
+    _summarise(rows, best, args)
+    return 0
+
+
+def _read_runs(paths: list[Path]) -> list[dict[str, Any]]:
+    rows = []
+    for path in paths:
+        if not path.is_file():
+            raise SystemExit(f"--runs: {path} is not a file")
+        with path.open(newline="") as f:
+            for r in csv.DictReader(f):
+                row: dict[str, Any] = {**r, "seed": int(r["seed"]), "ok": r["ok"] == "True"}
+                for key in ("F", "fb1", "wall", "min_clearance_exact_mm"):
+                    if r.get(key) not in (None, ""):
+                        row[key] = float(r[key])
+                rows.append(row)
+    return rows
+
+
+def _run(args: argparse.Namespace) -> list[dict[str, Any]]:
+    import taccs
+    from taccs.errors import PlanningError
+    from taccs.planning.api import plan
+
     rows: list[dict[str, Any]] = []
     for spec in args.cases:
         case = taccs.load_case(spec)
@@ -106,10 +137,13 @@ def main(argv: list[str] | None = None) -> int:
                     file=sys.stderr,
                     flush=True,
                 )
-    with (args.out / "runs.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
-        w.writeheader()
-        w.writerows(rows)
+    return rows
+
+
+def _summarise(
+    rows: list[dict[str, Any]], best: dict[str, dict[str, float]], args: argparse.Namespace
+) -> None:
+    from taccs.planning.result import software_versions
 
     summary = []
     # A run below the independent best known (verified by finalize: certificate and Coal's dense re-check)
@@ -176,8 +210,10 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "summary.json").write_text(
         json.dumps(
             {
-                "seeds": list(range(args.seeds)),
-                "cases": args.cases,
+                "seeds": sorted({r["seed"] for r in rows}),
+                "cases": list(dict.fromkeys(r["case"] for r in rows)),
+                "best_known": str(args.best_known),
+                "runs_from": [str(p) for p in args.runs] if args.runs else None,
                 "summary": summary,
                 "versions": software_versions(),
             },
@@ -187,7 +223,6 @@ def main(argv: list[str] | None = None) -> int:
     )
     _plot(rows, best, args.out / "gaps.png")
     print(f"\nwritten: {args.out / 'runs.csv'}, {args.out / 'summary.json'}, {args.out / 'gaps.png'}")
-    return 0
 
 
 def _plot(rows: list[dict[str, Any]], best: dict[str, dict[str, float]], path: Path) -> None:
