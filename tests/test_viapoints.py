@@ -237,3 +237,21 @@ def test_failure_no_path_within_budget(scene, workspace) -> None:
     with pytest.raises(PlanningError, match=r"no collision-free path .* time budget \(up to 1 RRT") as err:
         plan_viapoints(workspace, cfg, np.random.default_rng(0))
     assert err.value.constraint == "no_path"
+
+
+def test_objective_is_eq8_like_every_method(plan, tmp_path) -> None:
+    # Plan.objective is Eq. 8's w1 T + w2 w' Path for every method (F = T + Path is Plan.F), so a via-point
+    # plan's objective compares with a straight plan's.
+    from taccs.cli import format_summary
+    from taccs.planning.viapoints.timing import eq8_value
+    from taccs.settings import ObjectiveSettings
+
+    w = plan.settings["planner"]["objective"]
+    assert w["energy"] == "path"
+    expected = w["w1"] * plan.T + w["w2"] * w["w_prime"] * plan.path_length
+    assert plan.objective == pytest.approx(expected, rel=1e-12)
+    assert plan.objective != pytest.approx(plan.F)  # it was F before
+    back = load_plan(plan.to_json(tmp_path / "vp.json"))
+    assert back.objective == plan.objective and f"objective {plan.objective:.6f}" in format_summary(back)
+    other = ObjectiveSettings(w1=0.3, w2=0.7, w_prime=2.0)
+    assert eq8_value(plan.motion, other) == pytest.approx(0.3 * plan.T + 1.4 * plan.path_length, rel=1e-12)

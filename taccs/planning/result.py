@@ -119,7 +119,8 @@ class Plan:
         q_start, q_target: start and target configurations (arm 1 J1-J6, arm 2 J1-J6), shape (12,) [rad].
         T_A1, T_A2: motion times of arm 1 (first) and arm 2 (second) [s].
         objective: the method's objective at the result: Eq. 8 value w1 T + w2 w' (E_A1 + E_A2) (for the
-            bi-layer planner the sum of Eqs. 12 and 13, which equals Eq. 8 at its result).
+            bi-layer planner the sum of Eqs. 12 and 13, which equals Eq. 8 at its result; for a motion
+            through via-points E is summed over its edges, so with the default weights it is F / 2 too).
         objectives: per layer, the PSO's value and the polished value, e.g.
             ``{"layer1": {"pso": 2.1, "polished": 2.05}, ...}``.
         F: Table 4's F = T + Path [s + rad].

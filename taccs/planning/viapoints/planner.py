@@ -35,7 +35,7 @@ from taccs.planning.finalize import Solution
 from taccs.planning.refine import branch_of
 from taccs.planning.viapoints.arm_path import ArmSearch
 from taccs.planning.viapoints.targets import screen_targets
-from taccs.planning.viapoints.timing import objective_f, phase_vertices, timed_motion
+from taccs.planning.viapoints.timing import eq8_value, objective_f, phase_vertices, timed_motion
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 from taccs.trajectory.motion import Motion
@@ -115,7 +115,8 @@ def plan_viapoints(
         return Solution(
             q_target=qt,
             times=np.array([motion.durations[:n1].sum(), motion.durations[n1:].sum()]),
-            objective=f,
+            # Eq. 8, as every method reports it (F is in ``objectives`` and is the plan's F).
+            objective=eq8_value(motion, config.objective),
             certificate=cert,
             branch=branch_of(ws, qt),
             objectives={"viapoints": values},

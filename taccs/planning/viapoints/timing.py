@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2
 from taccs.planning.workspace import Workspace
+from taccs.settings import ObjectiveSettings
 from taccs.trajectory.motion import Motion, TimedSegment
 
-__all__ = ["edge_durations", "objective_f", "path_f", "phase_vertices", "timed_motion"]
+__all__ = ["edge_durations", "eq8_value", "objective_f", "path_f", "phase_vertices", "timed_motion"]
 
 
 def edge_durations(
@@ -58,6 +59,21 @@ def timed_motion(ws: Workspace, vertices: list[NDArray[np.float64]] | NDArray[np
 def objective_f(motion: Motion) -> float:
     """Table 4's F = T + Path of a motion [s + rad]."""
     return motion.duration + motion.path_length
+
+
+def eq8_value(motion: Motion, settings: ObjectiveSettings) -> float:
+    """Eq. 8's w1 T + w2 w' E of a motion: the quantity ``Plan.objective`` is for every method.
+
+    E is the energy term summed over the motion's edges, each with its own stroke and duration. For the
+    ``"path"`` term (the default) that is exactly the travelled Path, so with the default weights the value is
+    F / 2; another term is evaluated on each edge as it is defined (for ``"effort"``: Eq. 9's quintic
+    effort of the edge's stroke in its duration, not the effort of the rest-to-rest profile). The via-point
+    search itself ranks by F (:func:`objective_f`), which orders motions as this value does when w1 = w2 and
+    the term is ``"path"``.
+    """
+    term = settings.energy_term()
+    energy = sum(float(term(seg.q_from, seg.q_to, seg.duration)) for seg in motion.segments)
+    return settings.w1 * motion.duration + settings.w2 * settings.w_prime * energy
 
 
 def phase_vertices(q_start: NDArray[np.float64], q_target: NDArray[np.float64]) -> NDArray[np.float64]:
