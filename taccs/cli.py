@@ -196,11 +196,30 @@ def format_summary(plan) -> str:  # noqa: ANN001 - Plan
         n1 = int(np.sum(np.cumsum(plan.timed_motion.durations)[:-1] < plan.T_A1 - 1e-9))
         n, hand = plan.via_points.shape[0], int(0.0 < plan.T_A1 < plan.T)
         line = f"  via-points {n} (arm 1 {n1}, hand-over {hand}, arm 2 {n - n1 - hand}), rest-to-rest timing"
-        straight = plan.objectives.get("viapoints", {}).get("straight_F")
+        vp = plan.objectives.get("viapoints", {})
+        straight = vp.get("straight_F")
         if straight is not None:
-            line += f"; straight-only F {straight:.3f} (quintic), gain {1 - plan.F / straight:.1%}"
+            line += f"; straight-only F {straight:.3f} (quintic"
+            if "straight_timed_F" in vp:
+                line += f"; {vp['straight_timed_F']:.3f} rest-to-rest"
+            line += f"), gain {1 - plan.F / straight:.1%}"
         lines.insert(-1, line)
+        if "searched" in vp:  # the straight-vs-via policy (ViaPointSettings.straight / via_above)
+            lines.insert(-1, "  " + _policy_summary(vp, plan.settings))
     return "\n".join(lines)
+
+
+def _policy_summary(vp: dict[str, float], settings: dict) -> str:
+    """Why a via-point plan is straight or not: the clearance's cost, and the best via-point motion's F."""
+    above = settings.get("planner", {}).get("viapoints", {}).get("via_above")
+    above_txt = f" (via_above {above:.0%})" if isinstance(above, int | float) else ""
+    cost = vp.get("clearance_cost")
+    why = "no straight motion" if cost is None else f"clearance cost {cost:.1%}{above_txt}"
+    if not vp["searched"]:
+        return f"{why}: straight, via-points not searched"
+    via = vp.get("via_F")
+    found = f"best via F {via:.3f}" if via is not None else "none found below the straight F"
+    return f"{why}: via-points searched, {found}"
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -8,6 +8,7 @@ where the paper gives one (Section 5) and a documented default otherwise (docs/d
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -289,10 +290,20 @@ class ViaPointSettings:
             this [m] (all evaluated in one batched call; it bisects where needed).
         shortcut_iterations: random partial shortcuts tried per path
             (:mod:`taccs.planning.viapoints.shortcut`).
-        time_budget: no OMPL run starts after this wall time of the method [s] (a safety cap; results are
-            reproducible when it does not bind).
-        straight: when the default method's straight motion competes: ``"auto"`` (only when the target screen
-            saw a straight motion clear at its samples), ``"always"`` or ``"never"``.
+        time_budget: no OMPL run starts after this wall time of the via-point search [s] (counted from the
+            target screen, after the straight motion; a safety cap; results are reproducible when it does
+            not bind).
+        straight: the straight motion (the default method's, one screen round) and the via-point search:
+            ``"auto"`` (default) plans the straight motion first and returns it at once when the clearance
+            costs at most ``via_above`` of its objective; when it costs more, or no straight motion was
+            found, it also searches via-points and returns the better. ``"always"``: both, the better
+            returned; ``"never"``: via-points only (an arm whose screened straight edge is free still moves
+            straight).
+        via_above: with ``straight="auto"``, the via-points are searched when the straight motion's Eq. 8
+            value exceeds the lowest kinematic optimum the default method saw (no clearance constraints) by
+            more than this fraction of it (the clearance's cost; 0.05: 5 %). A motion through via-points
+            is never better than the straight motion to its own target, so below this the search could
+            gain little more than this fraction.
     """
 
     targets: int = 4
@@ -312,6 +323,7 @@ class ViaPointSettings:
     shortcut_iterations: int = 150
     time_budget: float = 20.0
     straight: str = "auto"
+    via_above: float = 0.05
 
     def __post_init__(self) -> None:
         if isinstance(self.straight, bool):  # plans written before "auto" recorded a bool
@@ -335,6 +347,12 @@ class ViaPointSettings:
             raise ValueError(
                 f"ViaPointSettings.planner must be one of {', '.join(VIAPOINT_PLANNERS)}, "
                 f"got {self.planner!r}"
+            )
+        va = self.via_above
+        if isinstance(va, bool) or not isinstance(va, numbers.Real) or not np.isfinite(va) or va < 0.0:
+            raise ValueError(
+                "ViaPointSettings.via_above must be a finite number >= 0 (the clearance's cost, a fraction "
+                f"of the kinematic optimum's objective, above which via-points are searched), got {va!r}"
             )
         if self.straight not in VIAPOINT_STRAIGHT:
             raise ValueError(

@@ -255,3 +255,102 @@ def test_objective_is_eq8_like_every_method(plan, tmp_path) -> None:
     assert back.objective == plan.objective and f"objective {plan.objective:.6f}" in format_summary(back)
     other = ObjectiveSettings(w1=0.3, w2=0.7, w_prime=2.0)
     assert eq8_value(plan.motion, other) == pytest.approx(0.3 * plan.T + 1.4 * plan.path_length, rel=1e-12)
+
+
+# ------------------------------------------------------------------------- straight or via-points (policy)
+@pytest.fixture(scope="module")
+def case1():
+    return taccs.load_case("case1")
+
+
+@pytest.fixture(scope="module")
+def case1_ws(case1) -> Workspace:
+    return Workspace.build(
+        case1.problem, case1.robot, clearance=case1.clearance_model, reference=case1.reference_model
+    )
+
+
+def _vp(plan: Plan) -> dict[str, float]:
+    return plan.objectives["viapoints"]
+
+
+def test_auto_returns_the_straight_plan_where_the_clearance_costs_nothing(case1, case1_ws) -> None:
+    # Case 1's kinematic optimum is clear: the straight motion is returned at once, no via-point search,
+    # the default method's target and its F (quintic) reported beside the rest-to-rest F.
+    plan = plan_problem(case1_ws, _config(case1), "viapoints", seed=0)
+    direct = plan_problem(case1_ws, case1.planner_config, "direct", seed=0)
+    vp = _vp(plan)
+    assert vp["searched"] == 0.0 and vp["clearance_cost"] <= ViaPointSettings().via_above
+    assert plan.via_points.shape[0] == 1  # the hand-over only: two straight segments
+    assert vp["straight_F"] == pytest.approx(direct.F, rel=1e-9)
+    assert plan.F == vp["straight_timed_F"] == vp["F"] and plan.F <= direct.F
+    assert plan.path_length == pytest.approx(direct.path_length, rel=1e-9)
+    from taccs.cli import format_summary
+
+    assert "via-points not searched" in format_summary(plan)
+
+
+def test_auto_searches_via_points_and_returns_the_better_when_straight_is_poor(
+    case1, case1_ws, monkeypatch
+) -> None:
+    # A default method that found only a poor straight motion (one far target of the screen, clearance cost
+    # 60 %): "auto" searches the via-points and returns the better motion, with the straight F beside it.
+    from taccs.planning.certification import certify_motion
+    from taccs.planning.viapoints import planner
+    from taccs.planning.viapoints.targets import screen_targets
+    from taccs.planning.viapoints.timing import objective_f, phase_vertices, timed_motion
+
+    cfg = _config(case1)
+    screen = screen_targets(case1_ws, cfg, np.random.default_rng(5))
+    worst = screen.targets[np.flatnonzero(screen.straight_free)[-1]]
+    motion = timed_motion(case1_ws, phase_vertices(case1.problem.q_start, worst))
+    cert = certify_motion(case1_ws, motion, cfg.certification)
+    assert cert.ok
+    poor = planner.Straight(motion, cert, objective_f(motion) + 1.0, 0.6)
+    monkeypatch.setattr(planner, "_straight", lambda *args: poor)
+    plan = plan_problem(case1_ws, cfg, "viapoints", seed=0)
+    vp = _vp(plan)
+    assert vp["searched"] == 1.0 and vp["straight_timed_F"] == objective_f(motion)
+    assert plan.F == vp["via_F"] < objective_f(motion) - 0.1, (plan.F, objective_f(motion))
+    assert not np.allclose(plan.q_target, worst)
+    # With the cost below via_above the same poor straight motion is returned at once.
+    lenient = _config(case1, via_above=0.7)
+    assert _vp(plan_problem(case1_ws, lenient, "viapoints", seed=0))["searched"] == 0.0
+
+
+def test_auto_searches_where_the_clearance_is_costly_and_returns_the_best() -> None:
+    # The canopy scene (a tight default-method budget, so the test is fast): straight motions exist but
+    # their clearance costs > 5 %, so the via-points are searched; the better of both is returned.
+    canopy = taccs.load_case(CONFIGS_DIR / "scenes" / "viapoint_canopy.yaml")
+    ws = Workspace.build(
+        canopy.problem, canopy.robot, clearance=canopy.clearance_model, reference=canopy.reference_model
+    )
+    cfg = _config(canopy)
+    cfg = cfg.replace(
+        search=dataclasses.replace(cfg.search, max_constrained=1, hops=0, pushes=0, constrained_per_basin=1)
+    )
+    plan = plan_problem(ws, cfg, "viapoints", seed=1)
+    vp = _vp(plan)
+    assert vp["clearance_cost"] > cfg.viapoints.via_above and vp["searched"] == 1.0
+    assert plan.F == pytest.approx(min(vp["straight_timed_F"], vp.get("via_F", np.inf)), rel=1e-12)
+
+
+def test_never_and_always(case1, case1_ws) -> None:
+    # "never": no straight competitor (an arm whose screened straight edge is free still moves straight);
+    # "always": the via-points are searched even though the clearance costs nothing, the best returned.
+    never = plan_problem(case1_ws, _config(case1, straight="never"), "viapoints", seed=0)
+    assert _vp(never)["searched"] == 1.0 and "straight_F" not in _vp(never)
+    always = plan_problem(case1_ws, _config(case1, straight="always"), "viapoints", seed=0)
+    vp = _vp(always)
+    assert vp["searched"] == 1.0 and vp["clearance_cost"] == 0.0
+    assert always.F <= vp["straight_timed_F"] and always.F <= never.F + 1e-9
+
+
+@pytest.mark.parametrize("bad", [-0.01, float("nan"), float("inf"), "5%", True, None])
+def test_via_above_refuses_bad_values(bad) -> None:
+    with pytest.raises(ValueError, match=r"ViaPointSettings\.via_above must be a finite number >= 0"):
+        ViaPointSettings(via_above=bad)
+    from taccs.settings import PlannerConfig
+
+    with pytest.raises(ValueError, match=r"ViaPointSettings\.via_above"):
+        PlannerConfig.from_dict({"viapoints": {"via_above": bad}})

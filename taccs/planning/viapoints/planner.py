@@ -1,12 +1,18 @@
 """The method ``"viapoints"``: the best two-phase motion through via-points, or straight when that is better.
 
-1. **Targets** (:mod:`~taccs.planning.viapoints.targets`): the best few targets clear at the target and the
+1. **Straight motion first** (``ViaPointSettings.straight``, :func:`_straight`): the default method
+   (``"direct"``, one screen round) plans the best straight motion and tells what its clearance cost: its
+   Eq. 8 value against the lowest kinematic optimum it saw without clearance constraints
+   (``Solution.objectives["kinematic"]``). With ``"auto"`` (default) a straight motion whose clearance costs
+   at most ``via_above`` (5 %) is returned at once: a motion through via-points is never better than the
+   straight motion to its own target, and no target's straight motion is much better than the kinematic
+   optimum, so the search could gain at most about that fraction (cases 1 and 2: the clearance costs
+   nothing). Otherwise (no straight motion, or a costly one) the via-points are searched as well and the
+   better motion is returned. ``"always"`` searches them in every case, ``"never"`` skips the straight
+   motion. The straight motion is timed rest-to-rest like the via-point paths (so they compare under one
+   time law); its own (quintic) F is reported beside as ``straight_F``.
+2. **Targets** (:mod:`~taccs.planning.viapoints.targets`): the best few targets clear at the target and the
    hand-over, in increasing lower bound of F.
-2. **Straight competitor** (``ViaPointSettings.straight``): ``"auto"`` (default) runs the default method
-   (``"direct"``, one screen round) only when the target screen saw a clear straight motion, so a scene
-   where sampling finds none does not pay for a search that would fail; ``"always"`` / ``"never"``. Its
-   refined target's straight motion, timed rest-to-rest like the via-point paths, is the incumbent, and its
-   own (quintic) F is reported beside as ``straight_F``.
 3. **Paths** (:mod:`~taccs.planning.viapoints.arm_path`): for the targets whose lower bound is below the
    incumbent, arm 1 then arm 2 (arm 1 at its target), in rounds of one OMPL run per target and arm
    (:func:`_search_targets`); no run starts after the wall-time cap ``time_budget``. The lowest F is kept:
@@ -14,6 +20,11 @@
 4. Each arm's kept path is certified in full, edge by edge
    (:func:`taccs.planning.certification.certify_motion`; the motion's certificate joins the two), and
    :func:`taccs.planning.finalize.finalize` re-checks the motion with Coal at dense samples.
+
+The plan's ``objectives["viapoints"]`` holds ``F`` (the returned motion's), ``straight_F`` (the default
+method's quintic F), ``straight_timed_F`` (the same straight motion timed rest-to-rest, the competitor),
+``clearance_cost`` (the fraction above), ``via_F`` (the best via-point motion's, when one was found) and
+``searched`` (1 when the via-points were searched, else 0).
 
 Failures say which they were: no target reachable and clear (``constraint="target_clearance"``), or targets
 clear but no path within the budget (``constraint="no_path"``, with the budget).
@@ -25,6 +36,7 @@ import dataclasses
 import logging
 import time
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,15 +52,31 @@ from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 from taccs.trajectory.motion import Motion
 
-__all__ = ["plan_viapoints"]
+__all__ = ["Straight", "plan_viapoints"]
 
 logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, float], None]
 
 
-def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> tuple[Motion, float] | None:
-    """The default method's straight motion (one screen round), timed rest-to-rest, and its own F."""
+class Straight(NamedTuple):
+    """The default method's straight motion as the via-point method uses it.
+
+    Attributes:
+        motion: its two straight segments, timed rest-to-rest (Ruckig) like the via-point paths.
+        certificate: the default method's certificate (geometric: it holds for any timing of the same path).
+        quintic_f: its own F under Eq. 9's quintic timing [s + rad].
+        clearance_cost: (its Eq. 8 value - the least kinematic optimum seen) / that optimum (>= 0).
+    """
+
+    motion: Motion
+    certificate: MotionCertificate
+    quintic_f: float
+    clearance_cost: float
+
+
+def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> Straight | None:
+    """The default method's best straight motion (one screen round), or None when it finds none."""
     from taccs.planning.direct import plan_direct
 
     search = dataclasses.replace(config.search, max_samples=config.search.samples)
@@ -58,7 +86,15 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
         logger.info("%s: no straight motion (%s)", ws.problem.name, exc)
         return None
     motion = timed_motion(ws, phase_vertices(ws.problem.q_start, sol.q_target))
-    return motion, float(sol.times.sum() + np.abs(sol.q_target - ws.problem.q_start).sum())
+    cert = sol.certificate
+    if len(cert.segments) != len(motion.segments):  # an arm that does not move: segments differ
+        cert = certify_motion(ws, motion, config.certification)
+    # Both values are Eq. 8 under the quintic timing; the kinematic one is a lower bound of the straight
+    # motions to the targets the default method saw, so the difference is what the obstacles cost.
+    kinematic = sol.objectives.get("kinematic", {}).get("value", sol.objective)
+    cost = max(0.0, (sol.objective - kinematic) / abs(kinematic)) if kinematic else 0.0
+    quintic_f = float(sol.times.sum() + np.abs(sol.q_target - ws.problem.q_start).sum())
+    return Straight(motion, cert, quintic_f, float(cost))
 
 
 def plan_viapoints(
@@ -66,20 +102,39 @@ def plan_viapoints(
 ) -> Solution:
     """The best motion through via-points (or straight, when that is better) over the best few targets.
 
+    With ``ViaPointSettings.straight="auto"`` a straight motion whose clearance costs at most ``via_above``
+    is returned without a via-point search (module docstring).
+
     Raises:
         PlanningError: ``"target_clearance"`` when no target is reachable and clear, ``"no_path"`` when
             targets are clear but no path was found within the time budget.
     """
     p, vs = ws.problem, config.viapoints
-    t0 = time.perf_counter()
+    straight = _straight(ws, config, rng) if vs.straight != "never" else None
+    values: dict[str, float] = {}
+    if straight is not None:
+        values = {
+            "straight_F": straight.quintic_f,
+            "straight_timed_F": objective_f(straight.motion),
+            "clearance_cost": straight.clearance_cost,
+        }
+        if progress is not None:
+            progress("straight", 1, values["straight_timed_F"])
+        if vs.straight == "auto" and straight.clearance_cost <= vs.via_above:
+            logger.info(
+                "%s: the clearance costs %.2f %% <= via_above %.2f %%: straight, no via-point search",
+                p.name,
+                100 * straight.clearance_cost,
+                100 * vs.via_above,
+            )
+            return _solution(
+                ws, config, straight.motion, straight.certificate, {**values, "searched": 0.0}, {"targets": 0}
+            )
+    t0 = time.perf_counter()  # the via-point search's own budget: the straight motion may take long
     screen = screen_targets(ws, config, rng)
     candidates: list[tuple[float, Motion, str, MotionCertificate | None]] = []
-    straight_f = float("inf")
-    if vs.straight == "always" or (vs.straight == "auto" and screen.any_straight_free):
-        found = _straight(ws, config, rng)
-        if found is not None:
-            candidates.append((objective_f(found[0]), found[0], "straight", None))
-            straight_f = found[1]
+    if straight is not None:
+        candidates.append((values["straight_timed_F"], straight.motion, "straight", straight.certificate))
     if not len(screen.targets) and not candidates:
         raise PlanningError(
             f"{p.name}: no target is reachable and clear: of {screen.reachable} reachable targets of "
@@ -100,35 +155,25 @@ def plan_viapoints(
         for key in stats:
             stats[key] += search.stats[key]
     tried = sum(1 for s1, _ in searches if s1 is not None)
+    via = [c[0] for c in candidates if c[2] != "straight"]
+    if via:
+        values["via_F"] = min(via)
+    values["searched"] = 1.0
     candidates.sort(key=lambda c: c[0])
-    for f, motion, how, cert in candidates:
+    for _, motion, how, cert in candidates:
         if cert is None:
             cert = certify_motion(ws, motion, config.certification)
         if not cert.ok:  # pragma: no cover - every edge was certified with the same bounds
             logger.warning("%s: a %s motion failed its certificate: %s", p.name, how, cert.reason)
             continue
-        qt = motion.q_end
-        n1 = _phase_split(motion)
-        values = {"F": f}
-        if np.isfinite(straight_f):
-            values["straight_F"] = straight_f
-        return Solution(
-            q_target=qt,
-            times=np.array([motion.durations[:n1].sum(), motion.durations[n1:].sum()]),
-            # Eq. 8, as every method reports it (F is in ``objectives`` and is the plan's F).
-            objective=eq8_value(motion, config.objective),
-            certificate=cert,
-            branch=branch_of(ws, qt),
-            objectives={"viapoints": values},
-            iterations={"targets": tried},
-            stats={
-                "poses": screen.poses,
-                "reachable": screen.reachable,
-                "clear": screen.clear,
-                "via_points": len(motion.segments) - 2,
-                **stats,
-            },
-            motion=motion,
+        return _solution(
+            ws,
+            config,
+            motion,
+            cert,
+            values,
+            {"targets": tried},
+            {"poses": screen.poses, "reachable": screen.reachable, "clear": screen.clear, **stats},
         )
     raise PlanningError(
         f"{p.name}: {screen.clear} targets are reachable and clear, but no collision-free path to the best "
@@ -136,6 +181,32 @@ def plan_viapoints(
         f"target of {vs.run_checks} state / edge checks or {vs.feasibility_time:g} s each, "
         f"{vs.time_budget:g} s in all; {stats['runs']} runs, {time.perf_counter() - t0:.1f} s used)",
         constraint="no_path",
+    )
+
+
+def _solution(
+    ws: Workspace,
+    config: PlannerConfig,
+    motion: Motion,
+    cert: MotionCertificate,
+    values: dict[str, float],
+    iterations: dict[str, int],
+    stats: dict[str, int] | None = None,
+) -> Solution:
+    """The method's :class:`Solution` for a certified ``motion`` (straight or through via-points)."""
+    qt = motion.q_end
+    n1 = _phase_split(motion)
+    return Solution(
+        q_target=qt,
+        times=np.array([motion.durations[:n1].sum(), motion.durations[n1:].sum()]),
+        # Eq. 8, as every method reports it (F is in ``objectives`` and is the plan's F).
+        objective=eq8_value(motion, config.objective),
+        certificate=cert,
+        branch=branch_of(ws, qt),
+        objectives={"viapoints": {"F": objective_f(motion), **values}},
+        iterations=iterations,
+        stats={**(stats or {}), "via_points": len(motion.segments) - 2},
+        motion=motion,
     )
 
 
