@@ -6,8 +6,10 @@
 Straight-only F is the default method's ("direct", quintic Eq. 9 timing) with one screen round of
 ``--straight-samples`` poses, seed 0 ("none" when it raises PlanningError; the blocked scenes' files say how
 the full default method and Coal sampling were shown to find nothing). Via-point F is the method
-"viapoints" (rest-to-rest Ruckig timing of certified edges; where its screen sees a free straight motion,
-the straight motion competes and the better is returned). "gain" is 1 - via F / straight F of the medians.
+"viapoints" (rest-to-rest Ruckig timing of certified edges). With its default ``straight="auto"`` it plans
+the default method's straight motion first and returns it when the clearance costs <= ``via_above``;
+otherwise it also searches via-points and returns the better. "straight" counts the seeds whose plan is the
+straight motion (no via-point but the hand-over). "gain" is 1 - via F / straight F of the medians.
 Times are wall and CPU (process) times of ``plan_problem``, one process, after a warm-up plan; the machine is
 shared, so the CPU time is the steadier number. "unsafe" counts plans whose Coal exact distance at
 ``--dense`` samples of the timed motion falls below the threshold. The script prints, it asserts nothing.
@@ -89,7 +91,8 @@ def main() -> None:
     if not args.show_blocked:
         print(
             f"{'scene':25s} {'straight F':>10s} {'via F med':>9s} {'via F min':>9s} {'gain':>6s} "
-            f"{'wall med':>8s} {'wall max':>8s} {'cpu med':>7s} {'success':>8s} {'unsafe':>6s}"
+            f"{'wall med':>8s} {'wall max':>8s} {'cpu med':>7s} {'success':>8s} {'straight':>8s} "
+            f"{'unsafe':>6s}"
         )
     for name in args.scenes:
         case, ws = _load(name)
@@ -111,7 +114,7 @@ def main() -> None:
             plan_problem(ws, cfg, "viapoints", seed=10_000)
         except PlanningError:
             pass
-        fs, walls, cpus, ok, unsafe = [], [], [], 0, 0
+        fs, walls, cpus, ok, unsafe, straight_plans = [], [], [], 0, 0, 0
         for seed in range(args.seeds):
             t0, c0 = time.perf_counter(), time.process_time()
             try:
@@ -126,6 +129,7 @@ def main() -> None:
             cpus.append(time.process_time() - c0)
             fs.append(plan.F)
             ok += 1
+            straight_plans += int(plan.via_points.shape[0] <= 1)
             # Coal's exact distance at dense samples of the timed motion (outside the timing).
             q = plan.sample(np.linspace(0.0, plan.T, args.dense))
             unsafe += int(exact_distance_batch(case, q).distance.min() < ws.problem.clearance_threshold)
@@ -140,7 +144,7 @@ def main() -> None:
         gain = f"{1 - statistics.median(fs) / straight:6.1%}" if fs and straight else f"{'-':>6s}"
         print(
             f"{name:25s} {sf} {vf} {gain} {statistics.median(walls):8.2f} {max(walls):8.2f} "
-            f"{statistics.median(cpus):7.2f} {ok:>4d}/{args.seeds:<3d} {unsafe:>6d}",
+            f"{statistics.median(cpus):7.2f} {ok:>4d}/{args.seeds:<3d} {straight_plans:>8d} {unsafe:>6d}",
             flush=True,
         )
 
