@@ -293,25 +293,31 @@ def test_auto_returns_the_straight_plan_where_the_clearance_costs_nothing(case1,
 def test_auto_searches_via_points_and_returns_the_better_when_straight_is_poor(
     case1, case1_ws, monkeypatch
 ) -> None:
-    # A default method that found only a poor straight motion (one far target of the screen, clearance cost
-    # 60 %): "auto" searches the via-points and returns the better motion, with the straight F beside it.
+    # A default method that found only a poor straight motion (a target whose straight motion is free but
+    # about 60 % above the optimum, clearance cost 60 %): "auto" searches the via-points and returns the
+    # better motion, with the straight F beside it.
+    from taccs.planning import screening as sc
     from taccs.planning.certification import certify_motion
     from taccs.planning.viapoints import planner
-    from taccs.planning.viapoints.targets import screen_targets
-    from taccs.planning.viapoints.timing import objective_f, phase_vertices, timed_motion
+    from taccs.planning.viapoints.timing import objective_f, path_f, phase_vertices, timed_motion
 
-    cfg = _config(case1)
-    screen = screen_targets(case1_ws, cfg, np.random.default_rng(5))
-    worst = screen.targets[np.flatnonzero(screen.straight_free)[-1]]
-    motion = timed_motion(case1_ws, phase_vertices(case1.problem.q_start, worst))
+    cfg, p = _config(case1), case1.problem
+    poses = sc.sample_poses(p.bounds, 64, np.random.default_rng(5))
+    table = sc.branch_table(case1_ws, poses)
+    rows, cols = np.nonzero(np.isfinite(sc.combo_values(case1_ws, table, cfg.objective).reshape(64, -1)))
+    q = table.targets(rows, cols // sc.N_ARM_BRANCHES, cols % sc.N_ARM_BRANCHES)
+    q = q[sc.sampled_clear(case1_ws, q, 17)]
+    f = np.array([path_f(phase_vertices(p.q_start, qt), p.v_max, p.a_max) for qt in q])
+    worst = q[np.argmin(np.abs(f - 15.0))]
+    motion = timed_motion(case1_ws, phase_vertices(p.q_start, worst))
     cert = certify_motion(case1_ws, motion, cfg.certification)
-    assert cert.ok
+    assert cert.ok and objective_f(motion) > 14.0
     poor = planner.Straight(motion, cert, objective_f(motion) + 1.0, 0.6)
     monkeypatch.setattr(planner, "_straight", lambda *args: poor)
     plan = plan_problem(case1_ws, cfg, "viapoints", seed=0)
     vp = _vp(plan)
     assert vp["searched"] == 1.0 and vp["straight_timed_F"] == objective_f(motion)
-    assert plan.F == vp["via_F"] < objective_f(motion) - 0.1, (plan.F, objective_f(motion))
+    assert plan.F == vp["via_F"] < objective_f(motion) - 0.5
     assert not np.allclose(plan.q_target, worst)
     # With the cost below via_above the same poor straight motion is returned at once.
     lenient = _config(case1, via_above=0.7)

@@ -110,7 +110,12 @@ def plan_viapoints(
             targets are clear but no path was found within the time budget.
     """
     p, vs = ws.problem, config.viapoints
-    straight = _straight(ws, config, rng) if vs.straight != "never" else None
+    # Two streams drawn up front: the via-point search then draws the same numbers whatever the straight
+    # planning consumed (or whether it ran), so for a seed "auto", "always" and "never" search the same
+    # targets with the same runs. (Not ``rng.spawn``: SciPy's Sobol spawns from the same seed sequence, so
+    # a spawn would still shift the screen's poses.)
+    straight_rng, rng = (np.random.default_rng(int(s)) for s in rng.integers(0, 2**63, size=2))
+    straight = _straight(ws, config, straight_rng) if vs.straight != "never" else None
     values: dict[str, float] = {}
     if straight is not None:
         values = {
