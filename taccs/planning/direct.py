@@ -48,11 +48,10 @@ from taccs.planning.refine import (
     objective_value,
     refine_target,
 )
+from taccs.planning.sampled_clearance import sampled_clear, sampled_distance
 from taccs.planning.screening import (
     Start,
     branch_table,
-    sampled_clear,
-    sampled_distance,
     screen_starts,
 )
 from taccs.planning.workspace import Workspace

@@ -5,7 +5,8 @@ A frame-2 pose (Eq. 2) and the task pose give two IK problems (Eq. 3): arm 1 to 
 seen from frame 2, each with up to 8 analytic solutions (branch slots). A pose therefore stands for up to
 8 x 8 target configurations, branch pair ``(i, j)``. Everything but the clearance along the motion is cheap
 for all of them at once (IK, joint ranges, the objective with its closed-form times, T_max); the clearance is
-screened lazily, in increasing objective order, at a few path samples (not a certificate).
+screened lazily, in increasing objective order, at a few path samples (not a certificate:
+:mod:`taccs.planning.sampled_clearance`).
 
 :func:`screen_starts` returns the best screened target of each of the most promising branch pairs: the starts
 of the local refinement (:mod:`taccs.planning.refine`).
@@ -25,9 +26,9 @@ from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_pose
 from taccs.planning.joint_space import full_angle_range
 from taccs.planning.refine import objective_value
+from taccs.planning.sampled_clearance import exact_clear, sampled_clear
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, SearchSettings
-from taccs.trajectory.motion import two_arm_segments
 from taccs.trajectory.quintic import LIMIT_RTOL, min_duration
 
 __all__ = [
@@ -37,12 +38,8 @@ __all__ = [
     "best_clear_combos",
     "branch_table",
     "combo_values",
-    "exact_clear",
     "sample_poses",
-    "sampled_clear",
-    "sampled_distance",
     "screen_starts",
-    "target_clear",
 ]
 
 #: Branch slots of one arm's analytic IK.
@@ -160,53 +157,6 @@ def combo_values(
     q[~valid] = p.q_start  # any finite filler; masked below
     values, _, _ = objective_value(ws, q, objective, kind)
     return np.where(valid, values, np.inf)
-
-
-def _motion_samples(q_start: NDArray[np.float64], q_targets: NDArray[np.float64], n: int) -> NDArray:
-    """Configurations at ``n`` samples per segment of each target's two-arm motion, the start left out (it is
-    shared by all), shape (K, 2 (n - 1), 12); the target is the last."""
-    sigma = np.linspace(0.0, 1.0, n)[1:]
-    (a0, a1), (b0, b1) = two_arm_segments(q_start, q_targets)
-    return np.concatenate(
-        [
-            a0[:, None] + sigma[:, None] * (a1 - a0)[:, None],
-            b0[:, None] + sigma[:, None] * (b1 - b0)[:, None],
-        ],
-        axis=1,
-    )
-
-
-def sampled_distance(
-    ws: Workspace, q_targets: NDArray[np.float64], n_samples: int, cap: float
-) -> NDArray[np.float64]:
-    """The least envelope DI [m] at ``n_samples`` path samples of both segments, per target (K,), capped
-    at ``cap``. A screen's measure, not a certificate (:func:`sampled_clear`)."""
-    if q_targets.shape[0] == 0:
-        return np.zeros(0)
-    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
-    d = ws.clearance.distance_batch(configs.reshape(-1, configs.shape[-1]), cap=cap).distance
-    return np.minimum(d.reshape(len(q_targets), -1).min(axis=1), cap)
-
-
-def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
-    """Whether the envelope DI >= DI_thred at ``n_samples`` path samples of both segments, per target (K,).
-
-    A screen, not a certificate: DI can exceed the true distance by up to h/2 between and at samples.
-    """
-    k = q_targets.shape[0]
-    if k == 0:
-        return np.zeros(0, dtype=bool)
-    thr = ws.problem.clearance_threshold
-    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
-    cap = max(thr, 1e-6) * 1.0001
-    # The targets first (most failures are there), then every other sample of the survivors in one call.
-    ok = ws.clearance.distance_batch(configs[:, -1], cap=cap).distance >= thr
-    rows = np.flatnonzero(ok)
-    if rows.size:
-        rest = configs[rows, :-1].reshape(-1, configs.shape[-1])
-        d = ws.clearance.distance_batch(rest, cap=cap).distance.reshape(rows.size, -1)
-        ok[rows[np.any(d < thr, axis=1)]] = False
-    return ok
 
 
 @dataclass(frozen=True)
@@ -416,20 +366,3 @@ def best_clear_combos(
         for r, c in zip(rows[ok][::-1], cols[ok][::-1], strict=True):
             combo[r], best[r] = c, values[r, c]
         width *= 2
-
-
-def exact_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int) -> NDArray[np.bool_]:
-    """Per target (K,), whether Coal's exact distance >= DI_thred at ``n_samples`` samples per segment."""
-    thr = ws.problem.clearance_threshold
-    configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
-    k, m = configs.shape[:2]
-    d = ws.reference.distance_batch(configs.reshape(k * m, -1)).distance.reshape(k, m)
-    return d.min(axis=1) >= thr
-
-
-def target_clear(ws: Workspace, q_targets: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Envelope DI >= DI_thred at the target configurations themselves (Eq. 14's layer-1 constraint), (K,)."""
-    thr = ws.problem.clearance_threshold
-    if len(q_targets) == 0:
-        return np.zeros(0, dtype=bool)
-    return ws.clearance.distance_batch(q_targets, cap=max(thr, 1e-6) * 1.0001).distance >= thr

@@ -36,12 +36,12 @@ from taccs.planning.direct import certified_best
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
+from taccs.planning.sampled_clearance import sampled_clear
 from taccs.planning.screening import (
     N_ARM_BRANCHES,
     Start,
     best_clear_combos,
     branch_table,
-    sampled_clear,
     screen_starts,
 )
 from taccs.planning.workspace import Workspace
