@@ -343,6 +343,26 @@ def test_searches_name_the_constraint_themselves(case1, method: str) -> None:
         assert info.value.constraint == constraint
 
 
+def test_an_enclosed_task_pose_is_told_from_blocked_motions(case1) -> None:
+    """A lid over case 1's target (clear of the end link, so the pre-checks pass): no reachable target keeps
+    the clearance even at the target configuration, and the refusal says so instead of pointing at
+    via-points."""
+    from taccs.obstacles import BoxObstacle
+    from taccs.planning.direct import plan_direct
+
+    lo, hi = np.array([2.747, -0.099, 1.328]), np.array([3.389, 0.156, 2.013])
+    corners = [(lo[0], lo[1]), (hi[0], lo[1]), (hi[0], hi[1]), (lo[0], hi[1])]
+    lid = BoxObstacle("LID", np.array([(x, y, z) for z in (lo[2], hi[2]) for x, y in corners]))
+    bad = case1.with_settings(obstacles=(*case1.obstacles, lid))
+    search = bad.planner_config.search.__class__(samples=512, max_samples=512)
+    config = bad.planner_config.replace(search=search)
+    with pytest.raises(PlanningError, match="even at the target configuration itself") as info:
+        plan_direct(_workspace(bad), config, np.random.default_rng(0))
+    assert info.value.constraint == "clearance" and "method 'viapoints'" not in str(info.value)
+    # Without the lid the same screen finds starts: the message is the lid's doing.
+    assert plan_direct(_workspace(case1), config, np.random.default_rng(0)).objective > 0
+
+
 # Seed 4 (default) and seed 0 (single) ended 10.5 % above the optimum before blocked kinematic optima were
 # pushed from their clearest self-motion (taccs.kinematics.self_motion).
 @pytest.mark.parametrize(("method", "seed"), [("direct", 0), ("direct", 4), ("single", 0)])

@@ -26,7 +26,7 @@ from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_pose
 from taccs.planning.joint_space import full_angle_range
 from taccs.planning.refine import objective_value
-from taccs.planning.sampled_clearance import exact_clear, sampled_clear
+from taccs.planning.sampled_clearance import exact_clear, sampled_clear, target_clear
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, SearchSettings
 from taccs.trajectory.quintic import LIMIT_RTOL, min_duration
@@ -44,6 +44,8 @@ __all__ = [
 
 #: Branch slots of one arm's analytic IK.
 N_ARM_BRANCHES = 8
+#: Reachable targets sampled to tell an enclosed task pose from blocked motions when no start was found.
+_DIAGNOSIS_SAMPLES = 20_000
 #: Fraction of the screen's poses on faces of the bounds box (:func:`sample_poses`).
 _FACE_SAMPLES = 0.25
 #: Further starts of a branch pair lie more than this fraction of the box from its others (largest variable).
@@ -168,12 +170,16 @@ class Screen:
         n_poses: frame-2 poses screened.
         n_ik: (pose, branch pair) targets with both IKs in the joint ranges.
         n_fit: those that also fit T_max at their fastest times.
+        target_clear: when no start was found, (how many, of how many sampled) reachable targets keep the
+            clearance at the target configuration itself (envelope DI): it tells an enclosed task pose from
+            blocked motions.
     """
 
     starts: list[Start]
     n_poses: int
     n_ik: int
     n_fit: int
+    target_clear: tuple[int, int] | None = None
 
     def failure(self, problem_name: str, threshold: float) -> PlanningError:
         """The PlanningError saying why no start was found (``"ik"``, ``"limits"`` or ``"clearance"``)."""
@@ -189,10 +195,24 @@ class Screen:
                 "T_A1 + T_A2 above T_max at the joint limits",
                 constraint="limits",
             )
-        return PlanningError(
+        head = (
             f"{problem_name}: among {self.n_fit} reachable targets of {self.n_poses} frame-2 poses, none has "
-            f"straight motions that keep the clearance >= {threshold * 1e3:.1f} mm at the screen's samples "
-            "(motions through via-points may exist: method 'viapoints')",
+            f"straight motions that keep the clearance >= {threshold * 1e3:.1f} mm at the screen's samples"
+        )
+        if self.target_clear is not None and self.target_clear[0] == 0:
+            return PlanningError(
+                f"{head}; none of {self.target_clear[1]} of them sampled keeps it even at the target "
+                "configuration itself: the obstacles near the task pose seem to leave the arms no room "
+                "there (a motion through via-points would need such a target too)",
+                constraint="clearance",
+            )
+        clear = (
+            ""
+            if self.target_clear is None
+            else (f"; {self.target_clear[0]} of {self.target_clear[1]} sampled keep it at the target")
+        )
+        return PlanningError(
+            f"{head}{clear} (motions through via-points may exist: method 'viapoints')",
             constraint="clearance",
         )
 
@@ -220,12 +240,28 @@ def screen_starts(
         n_poses += len(poses)
         n_ik += int((table.ok1[:, :, None] & table.ok2[:, None, :]).sum())
         n_fit += int(np.isfinite(values).sum())
-        if starts or n_poses >= search.max_samples:
+        if starts:
             return Screen(starts, n_poses, n_ik, n_fit)
+        if n_poses >= search.max_samples:
+            return Screen(starts, n_poses, n_ik, n_fit, _target_clear_share(ws, table, values, rng))
         # Not one candidate so far was clear: only the new poses need the scan.
         poses = sample_poses(
             ws.problem.bounds, min(n_poses, search.max_samples - n_poses), rng, faces=_FACE_SAMPLES
         )
+
+
+def _target_clear_share(
+    ws: Workspace, table: BranchTable, values: NDArray[np.float64], rng: np.random.Generator
+) -> tuple[int, int]:
+    """(clear, sampled): how many of up to ``_DIAGNOSIS_SAMPLES`` random reachable targets of the table keep
+    the clearance at the target configuration itself (for the failure's message)."""
+    finite = np.flatnonzero(np.isfinite(values.ravel()))
+    if finite.size == 0:
+        return 0, 0
+    pick = rng.choice(finite, size=min(finite.size, _DIAGNOSIS_SAMPLES), replace=False)
+    rows, cols = pick // values.shape[1], pick % values.shape[1]
+    q = table.targets(rows, cols // N_ARM_BRANCHES, cols % N_ARM_BRANCHES)
+    return int(target_clear(ws, q).sum()), int(pick.size)
 
 
 def _starts_of(
