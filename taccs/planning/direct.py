@@ -263,6 +263,12 @@ def _hop(
             continue
         q = table.targets(np.zeros(i.size, dtype=np.intp), i, j)
         q0 = q[np.argmin(np.abs(q - best.q).sum(axis=1))]
+        # Restoring from deep in a collision is slow (one hop took 66 s) and rarely leads lower.
+        if (
+            motion_clearance(ws, q0, config.refine, config.search.margin)
+            < p.clearance_threshold - _PUSH_DEPTH
+        ):
+            continue
         free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
         r = refine_target(
             ws, q0, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
