@@ -382,3 +382,17 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
     # Active clearance, certified close to the threshold (the refinement's margin is 1 mm; Coal's dense
     # samples may sit a little above it between the constraint samples).
     assert case.clearance_threshold <= plan.min_clearance_exact <= case.clearance_threshold + 0.005
+
+
+def test_constrained_starts_alternate_clear_and_colliding_and_skip_repeats() -> None:
+    """A blocked optimum's constrained refinements: lowest clear start, lowest colliding one, and so on; a
+    start given twice (a seeded swarm's personal best equal to a screened start) is refined once."""
+    from taccs.planning.direct import _constrained_starts
+    from taccs.planning.screening import Start
+
+    def start(value: float, k: int) -> Start:
+        return Start(np.full(12, 0.1 * k), value, (0, 0), np.zeros(6))
+
+    starts = [start(3.0, 0), start(2.0, 1), start(2.5, 2), start(2.5, 2), start(1.0, 3), start(4.0, 4)]
+    clear = np.array([True, False, True, True, False, True])
+    assert _constrained_starts(list(range(6)), starts, clear) == [2, 4, 0, 1, 5]

@@ -194,7 +194,11 @@ def _constrained_starts(group: list[int], starts: list[Start], clear: NDArray[np
     nearest the optimum. Scene B's bi-layer (seed 4) lost its budget to three colliding starts and ended
     +8.7 %; refining only clear starts cost scene A's bi-layer the one that led to its optimum.
     """
-    by_value = sorted(group, key=lambda j: starts[j].value)
+    by_value: list[int] = []
+    for j in sorted(group, key=lambda j: starts[j].value):
+        # The same start twice (a swarm seeded from the screen keeps screened starts as personal bests).
+        if not any(np.allclose(starts[j].q, starts[i].q, atol=1e-9) for i in by_value):
+            by_value.append(j)
     ordered = [[j for j in by_value if clear[j]], [j for j in by_value if not clear[j]]]
     out = []
     for pair in itertools.zip_longest(*ordered):
