@@ -23,6 +23,7 @@ import argparse
 import contextlib
 import math
 import os
+import signal
 import sys
 import tempfile
 import threading
@@ -70,13 +71,25 @@ def atomic_output(path: Path) -> Iterator[Path]:
         OutputError: the folder cannot be created or the file cannot be written, naming ``path``.
     """
     path = Path(path)
+    tmp: Path | None = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
+        # Ctrl-C between creating the file and knowing its name would leave it behind: SIGINT waits.
+        masked = hasattr(signal, "pthread_sigmask")
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if masked else None
+        try:
+            fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            os.close(fd)
+            tmp = Path(tmp_name)
+        finally:
+            if masked:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a pending Ctrl-C is raised from here on
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
-    tmp = Path(tmp_name)
+    except BaseException:
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+        raise
     try:
         yield tmp
         os.replace(tmp, path)

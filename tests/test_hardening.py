@@ -169,25 +169,51 @@ def test_malformed_campaign_specs_give_one_line_errors(name: str, field: str | N
 
 
 def test_ctrl_c_prints_interrupted_and_leaves_no_file(tmp_path: Path) -> None:
+    import os
+    import pty
+    import select
+
     out = tmp_path / "plan.json"
+    # stderr on a pseudo-terminal: the progress display writes as the search runs (to a pipe it writes only
+    # once the plan is done, and the signal would land after the search).
+    master, slave = pty.openpty()
     proc = subprocess.Popen(
         # A plan of many seconds (case 1 and scene A may finish before the signal arrives).
         [sys.executable, "-m", "taccs.cli", "plan", "sceneC_under_shelf", "--method", "bilayer"]
         + ["--json", str(out)],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=slave,
         text=True,
         cwd=tmp_path,
         # A test run in the background inherits SIGINT ignored, and Python then keeps ignoring it.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    # wait until the search runs (the progress display starts), then interrupt it
-    line = proc.stderr.readline()
-    assert "single" in line or "layer" in line, line
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    os.close(slave)
+    seen = b""
+    try:
+        # wait until the search runs (the progress display starts), then interrupt it
+        while b"layer" not in seen and b"single" not in seen:
+            ready, _, _ = select.select([master], [], [], 120)
+            assert ready, f"no progress within 120 s: {seen!r}"
+            seen += os.read(master, 4096)
+        assert proc.poll() is None, "the plan ended before the interrupt"
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+        while select.select([master], [], [], 0.5)[0]:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # the child's side is closed
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            proc.kill()
+    err = seen.decode(errors="replace").replace("\r", "\n")
     assert proc.returncode == EXIT_INTERRUPTED
-    assert err.strip().splitlines()[-1] == "interrupted" and "Traceback" not in err
+    assert err.strip().splitlines()[-1].strip() == "interrupted" and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 
