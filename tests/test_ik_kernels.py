@@ -211,13 +211,12 @@ def test_lazy_kernel_serves_none_when_disabled(monkeypatch):
     assert lazy.wait() is None
 
 
-def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
-    """One child at a time; a queued group starts when the running one has exited, lower priority first."""
+def _fake_compiles(monkeypatch, spare_core: bool) -> list[str]:  # noqa: ANN001
+    """Compile children that start nothing: returns the list of the modules they were started for."""
     from taccs import _jit
 
     class FakeProc:
-        def __init__(self):
-            self.returncode = None
+        returncode = None
 
         def poll(self):
             return self.returncode
@@ -226,7 +225,7 @@ def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
             self.returncode = 0
             return 0
 
-    started = []
+    started: list[str] = []
 
     def fake_spawn(self):
         self._proc = FakeProc()
@@ -238,7 +237,15 @@ def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
     monkeypatch.setattr(_jit, "_RUNNING", [None])
     monkeypatch.setattr(_jit.atexit, "register", lambda fn: None)
     monkeypatch.setattr(_jit, "_STATE", {"first_queued": None, "defer": False})
-    monkeypatch.setattr(_jit, "_spare_core", lambda: True)
+    monkeypatch.setattr(_jit, "_spare_core", lambda: spare_core)
+    return started
+
+
+def test_compile_children_run_one_at_a_time_most_urgent_first(monkeypatch):
+    """One child at a time; a queued group starts when the running one has exited, lower priority first."""
+    from taccs import _jit
+
+    started = _fake_compiles(monkeypatch, spare_core=True)
     first = _jit.CompileProcess("first", (), priority=1)
     late = _jit.CompileProcess("late", (), priority=1)
     urgent = _jit.CompileProcess("urgent", (), priority=0)
@@ -257,30 +264,8 @@ def test_compile_children_wait_when_no_core_is_spare(monkeypatch):
     """No spare core: the child starts only after DEFER_SECONDS (or at once for a caller that waits)."""
     from taccs import _jit
 
-    class FakeProc:
-        returncode = None
-
-        def poll(self):
-            return self.returncode
-
-        def wait(self):
-            self.returncode = 0
-            return 0
-
-    started = []
-
-    def fake_spawn(self):
-        self._proc = FakeProc()
-        started.append(self.module)
-        return True
-
+    started = _fake_compiles(monkeypatch, spare_core=False)
     clock = [100.0]
-    monkeypatch.setattr(_jit.CompileProcess, "_spawn", fake_spawn)
-    monkeypatch.setattr(_jit, "_QUEUE", [])
-    monkeypatch.setattr(_jit, "_RUNNING", [None])
-    monkeypatch.setattr(_jit.atexit, "register", lambda fn: None)
-    monkeypatch.setattr(_jit, "_STATE", {"first_queued": None, "defer": False})
-    monkeypatch.setattr(_jit, "_spare_core", lambda: False)
     monkeypatch.setattr(_jit.time, "monotonic", lambda: clock[0])
     group = _jit.CompileProcess("group", ())
     assert group.start() and started == []
