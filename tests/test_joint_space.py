@@ -56,7 +56,7 @@ def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProble
     for seg, sigma in ((0, 0.5), (1, 0.25), (1, 1.0)):
         d = problem.ws.pairs.all_distances(segment_configs(p.q_start, q, seg, np.array([sigma])))[0]
         rows += [(seg, sigma, int(c)) for c in np.argsort(d)[:2] if np.isfinite(d[c]) and d[c] > 1e-2]
-    problem.rows = rows
+    problem.set_rows(rows, q)
     # Times and slacks off their tight values (q itself stays where the rows were chosen: apart shapes).
     x = problem.pack(q)
     x[q.size :] += rng.uniform(0.0, 0.1, x.size - q.size)
@@ -73,3 +73,30 @@ def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProble
     np.testing.assert_allclose(problem.eq_jac(x), _numeric(eq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
     problem._cache_x = None
     np.testing.assert_allclose(problem.ineq_jac(x), _numeric(ineq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
+
+
+def test_rows_ask_for_the_margin_or_what_the_start_keeps_but_at_least_half_of_it(
+    problem: JointSpaceProblem,
+) -> None:
+    """A row that the start keeps between the accepted level (DI_thred + half the margin) and the margin
+    asks for its own distance; one beyond the margin for the margin; one below the accepted level for that
+    level (so a colliding start is still pushed out)."""
+    p = problem.ws.problem
+    rng = np.random.default_rng(3)
+    q = rng.uniform(np.maximum(p.joint_lower, -2.5), np.minimum(p.joint_upper, 2.5))
+    d = problem.ws.pairs.all_distances(segment_configs(p.q_start, q, 1, np.array([0.5])))[0]
+    c = int(next(c for c in np.argsort(d) if np.isfinite(d[c]) and d[c] > 1e-2))
+    margin = 0.004
+    # Threshold placed so that the row's distance lies in each of the three ranges in turn.
+    for offset, expected in ((0.75, "own"), (0.25, "accepted"), (1.5, "level")):
+        prob = JointSpaceProblem(problem.ws, problem.obj, "eq8", margin=margin)
+        threshold = d[c] - offset * margin
+        prob.level, prob.accepted = threshold + margin, threshold + 0.5 * margin
+        prob.set_rows([(1, 0.5, c)], q)
+        want = {"own": d[c], "accepted": prob.accepted, "level": prob.level}[expected]
+        assert prob.row_levels[0] == pytest.approx(want, abs=1e-9), (offset, expected)
+        # The inequality's value at the start: 0 for the row it keeps, > 0 beyond the margin, < 0 below.
+        value = prob._clearance(q)[0][0]
+        assert {"own": value == pytest.approx(0.0, abs=1e-9), "accepted": value < 0, "level": value > 0}[
+            expected
+        ]

@@ -6,7 +6,9 @@ linear and smooth. Equalities: frame 3 at the task pose (position and log3 rotat
 slacks, the closed forms of Eq. 9 (``t_i >= 15 s / (8 v)``, ``t_i^2 >= 10 s / (sqrt 3 a)``),
 ``t1 + t2 <= T_max``, the frame-2 box and orientation bounds, and the clearance rows: Coal's exact distance
 of a (segment, sigma, pair) ``>= DI_thred + margin`` with its joint-space gradient
-(:class:`~taccs.collision.pair_gradients.PairDistances`).
+(:class:`~taccs.collision.pair_gradients.PairDistances`); a row that the solve's start already keeps between
+half the margin (what the refinement accepts) and the margin asks only not to get closer, one below half the
+margin for half the margin (:meth:`JointSpaceProblem.set_rows`).
 The driver is :mod:`taccs.planning.refine`.
 """
 
@@ -80,7 +82,10 @@ class JointSpaceProblem:
         self.angle_lo = p.bounds[3:, 0] + _BOX_MARGIN
         self.angle_hi = p.bounds[3:, 1] - _BOX_MARGIN
         self.level = p.clearance_threshold + margin
+        # What the refinement accepts at its samples (taccs.planning.refine.refine_target): half the margin.
+        self.accepted = p.clearance_threshold + 0.5 * margin
         self.rows: list[tuple[int, float, int]] = []  # (segment, sigma, pair index) of each clearance row
+        self.row_levels = np.zeros(0)  # the distance each row asks for [m]
         self._linear = self._linear_rows()
         self._cache_x: NDArray | None = None
         self._cache: tuple | None = None
@@ -181,7 +186,29 @@ class JointSpaceProblem:
         self._cache = (eq, J_eq, np.concatenate([box, clear]), np.vstack([J_box, J_clear]))
         return self._cache
 
+    def set_rows(self, rows: list[tuple[int, float, int]], q: NDArray[np.float64]) -> None:
+        """Impose the clearance rows (segment, sigma, pair index) on solves that start from target q (12,).
+
+        A row asks for DI_thred + margin, or for its distance at q when that is less, but never for less than
+        the accepted level (DI_thred + half the margin, what the refinement accepts at its samples). Rows
+        within the margin at q appear when rows are added at new samples of an accepted point (between the
+        fine samples, or where a pair's minimum moved): asking for the full margin there makes SLSQP buy it
+        back at the objective's cost, the refinement refuses the step as worse, and stalls (scene C stopped
+        0.8 % above its optimum so). A colliding start is still pushed out to the accepted level.
+        """
+        self.rows = list(rows)
+        self.row_levels = np.full(len(self.rows), self.level)
+        self._cache_x = None
+        if self.rows:
+            d = self._row_distances(q)[0]
+            self.row_levels = np.clip(d, self.accepted, self.level)
+
     def _clearance(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        d, J = self._row_distances(q)
+        return d - self.row_levels, J
+
+    def _row_distances(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The exact distance of each clearance row at target q (n,) [m], and its gradient (n, 26)."""
         n = len(self.rows)
         if n == 0:
             return np.zeros(0), np.zeros((0, _N_VAR))
@@ -191,7 +218,7 @@ class JointSpaceProblem:
         J = np.zeros((n, _N_VAR))
         for r, (seg, sigma, pair) in enumerate(self.rows):
             c = keys[(seg, sigma)]
-            val[r] = d[c, pair] - self.level
+            val[r] = d[c, pair]
             gc = g[c, pair]
             if seg == 0:
                 J[r, :6] = sigma * gc[:6]
@@ -307,8 +334,7 @@ def solve(
 ) -> NDArray[np.float64] | None:
     """One SLSQP solve from q with the given clearance rows, the joints within ``radius`` of q [rad]; the
     result projected onto the FK equality (None when the projection has no IK solution)."""
-    prob.rows = rows
-    prob._cache_x = None
+    prob.set_rows(rows, q)
     res = minimize(
         prob.f,
         prob.pack(q),
