@@ -200,8 +200,9 @@ class PairDistances:
                 points.append(res.getNearestPoint2())
                 row.append(len(jac) - 1)
                 if value <= _NORMAL_BELOW:
+                    # A view of the result's memory: the next query of the same pair overwrites it.
                     overlap.append(i)
-                    overlap.append(res.normal)
+                    overlap.append(res.normal.copy())
         d[ht, hc] = dist
         if gradient:
             xy = np.array(points).reshape(-1, 2, 3)
