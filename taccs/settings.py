@@ -156,6 +156,10 @@ class SearchSettings:
         margin: the refinements ask for the exact clearance >= DI_thred + margin at their samples [m], so
             that the certificate between samples has room; a plan whose clearance constraint is active ends
             within about this much of the threshold.
+        rescreen_samples: where the clearance costs something at the certified target (it is above the least
+            kinematic optimum found), the default method searches once more from a fresh screen of this many
+            frame-2 poses and returns the better target: obstacles leave the optimum in a thin part of the
+            feasible set that a first screen of ``samples`` poses often misses. 0: never.
     """
 
     samples: int = 4096
@@ -169,6 +173,7 @@ class SearchSettings:
     constrained_per_basin: int = 6
     pushes: int = 6
     margin: float = 0.001
+    rescreen_samples: int = 16384
 
     def __post_init__(self) -> None:
         names = (
@@ -184,6 +189,7 @@ class SearchSettings:
         _check("SearchSettings", "screen_samples", self.screen_samples, 2, integer=True)
         _check("SearchSettings", "hops", self.hops, 0, integer=True)
         _check("SearchSettings", "pushes", self.pushes, 0, integer=True)
+        _check("SearchSettings", "rescreen_samples", self.rescreen_samples, 0, integer=True)
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)

@@ -246,6 +246,8 @@ def test_direct_plan_is_at_the_optimum(request, name: str) -> None:
     # The independent search found F = 9.662 (case 1) and 9.945 (case 2) under these constraints.
     reference = _best_known(name) or {"case1": 9.662, "case2": 9.945}[name]
     assert plan.F <= reference * (1 + DIRECT_RTOL)
+    # The clearance costs nothing at these optima: no second screen (it would only cost time).
+    assert plan.iterations["screens"] == 1
 
 
 @pytest.mark.parametrize("method", ["bilayer", "single"])
@@ -382,6 +384,8 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
     # Active clearance, certified close to the threshold (the refinement's margin is 1 mm; Coal's dense
     # samples may sit a little above it between the constraint samples).
     assert case.clearance_threshold <= plan.min_clearance_exact <= case.clearance_threshold + 0.005
+    if method == "direct":  # the clearance costs something: a second, wider screen was searched
+        assert plan.iterations["screens"] == 2
 
 
 def test_constrained_starts_alternate_clear_and_colliding_and_skip_repeats() -> None:

@@ -15,6 +15,9 @@ six frame-2 variables and one of the 64 IK branch pairs. So:
    certified one is the best. A refinement whose motion fails the certificate between samples is refined
    again with the failing sample imposed. Where the clearance costs something, perturbation restarts
    (:func:`_hop`) follow while they find better targets.
+4. **Rescreen**: where the clearance costs something, steps 1-3 run once more from a fresh, wider screen
+   (``SearchSettings.rescreen_samples`` poses) and the better target is returned. Obstacles leave the
+   optimum in a thin part of the feasible set, and which basin the refinements end in depends on the starts.
 
 This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
 is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
@@ -337,6 +340,19 @@ def plan_direct(
             "method 'viapoints')",
             constraint="clearance",
         )
+    n_poses, n_starts, screens = screen.n_poses, len(starts), 1
+    wide = config.search.rescreen_samples
+    if wide and best.target.value > best.kinematic + 1e-9 * abs(best.kinematic):
+        # The clearance costs something: the optimum lies in a thin part of the feasible set, which the
+        # first screen's starts often miss (scene C's plans fell into basins 4-40 % above it).
+        search = dataclasses.replace(
+            config.search, samples=wide, max_samples=max(wide, config.search.max_samples)
+        )
+        again = screen_starts(ws, config.objective, search, rng)
+        n_poses, n_starts, screens = n_poses + again.n_poses, n_starts + len(again.starts), 2
+        second = certified_best(ws, config, again.starts, rng, progress=progress, stage="rescreen")
+        if second is not None and second.target.value < best.target.value:
+            best = second._replace(kinematic=min(best.kinematic, second.kinematic))
     r, cert = best.target, best.certificate
     return Solution(
         q_target=r.q,
@@ -350,6 +366,6 @@ def plan_direct(
             # Without the clearance constraints: how much the obstacles cost (the via-point method's cue).
             "kinematic": {"value": best.kinematic},
         },
-        iterations={"refinements": len(starts)},
-        stats={"poses": screen.n_poses, "starts": len(starts)},
+        iterations={"refinements": n_starts, "screens": screens},
+        stats={"poses": n_poses, "starts": n_starts},
     )

@@ -79,7 +79,7 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
     """The default method's best straight motion (one screen round), or None when it finds none."""
     from taccs.planning.direct import plan_direct
 
-    search = dataclasses.replace(config.search, max_samples=config.search.samples)
+    search = dataclasses.replace(config.search, max_samples=config.search.samples, rescreen_samples=0)
     try:
         sol = plan_direct(ws, config.replace(search=search), rng)
     except PlanningError as exc:
