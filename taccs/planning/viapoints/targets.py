@@ -17,16 +17,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taccs.description.joints import ARM2
-from taccs.planning.sampled_clearance import sampled_clear
 from taccs.planning.screening import N_ARM_BRANCHES, branch_table, combo_values, sample_poses
 from taccs.planning.viapoints.timing import path_f, phase_vertices
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 
 __all__ = ["TargetScreen", "screen_targets"]
-
-#: Samples per segment of the screen's check for free straight motions (the default method's screen).
-STRAIGHT_SCREEN_SAMPLES = 17
 
 
 @dataclass(frozen=True)
@@ -36,21 +32,16 @@ class TargetScreen:
     Attributes:
         targets: the chosen targets, shape (k, 12) [rad], in increasing ``lower_bounds``.
         lower_bounds: their straight-path F under the rest-to-rest timing, shape (k,) [s + rad].
-        straight_free: whether each chosen target's straight two-phase motion is clear at the screen's samples
-            (a screen, not a certificate), shape (k,).
         poses, reachable, clear: frame-2 poses sampled, targets (pose x branch pair) reachable within the
             limits, and those clear at the target and hand-over (the self distance checked only for the
             candidates considered, so an upper bound).
-        any_straight_free: some clear target (chosen or not) has a straight motion clear at the samples.
     """
 
     targets: NDArray[np.float64]
     lower_bounds: NDArray[np.float64]
-    straight_free: NDArray[np.bool_]
     poses: int
     reachable: int
     clear: int
-    any_straight_free: bool
 
 
 def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> TargetScreen:
@@ -67,7 +58,7 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     values = combo_values(ws, table, config.objective).reshape(len(poses), -1)
     rows, cols = np.nonzero(np.isfinite(values))
     n_reach = int(rows.size)
-    empty = TargetScreen(np.zeros((0, 12)), np.zeros(0), np.zeros(0, bool), len(poses), n_reach, 0, False)
+    empty = TargetScreen(np.zeros((0, 12)), np.zeros(0), len(poses), n_reach, 0)
     if rows.size == 0:
         return empty
     q = table.targets(rows, cols // N_ARM_BRANCHES, cols % N_ARM_BRANCHES)
@@ -83,7 +74,6 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     if not len(q):
         return empty
     lb = np.array([path_f(phase_vertices(p.q_start, qt), p.v_max, p.a_max) for qt in q])
-    free = sampled_clear(ws, q, STRAIGHT_SCREEN_SAMPLES)
     order = np.argsort(lb, kind="stable")
     n_max = vs.targets + vs.spare_targets
     self_ok: dict[int, bool] = {}
@@ -110,4 +100,4 @@ def screen_targets(ws: Workspace, config: PlannerConfig, rng: np.random.Generato
     chosen.sort(key=lambda k: lb[k])
     idx = np.array(chosen, dtype=int)
     n_clear = int(len(q)) - sum(not v for v in self_ok.values())
-    return TargetScreen(q[idx], lb[idx], free[idx], len(poses), n_reach, n_clear, bool(free.any()))
+    return TargetScreen(q[idx], lb[idx], len(poses), n_reach, n_clear)
