@@ -312,6 +312,11 @@ class ViaPointSettings:
             more than this fraction of it (the clearance's cost; 0.05: 5 %). A motion through via-points
             is never better than the straight motion to its own target, so below this the search could
             gain little more than this fraction.
+        straight_hops: the straight motion's budget of perturbation restarts (the default method's
+            ``SearchSettings.hops``, which this method's straight planning uses in place of the search's):
+            hops stop after this many in a row found nothing better; 0 (default): none. Hops polish a
+            straight motion whose clearance constraints are active, which is where the via-points are
+            searched as well; on ``viapoint_deck`` they gained under 0.05 % of F at 6-13 s per seed.
     """
 
     targets: int = 4
@@ -332,6 +337,7 @@ class ViaPointSettings:
     time_budget: float = 20.0
     straight: str = "auto"
     via_above: float = 0.05
+    straight_hops: int = 0
 
     def __post_init__(self) -> None:
         if isinstance(self.straight, bool):  # plans written before "auto" recorded a bool
@@ -351,6 +357,7 @@ class ViaPointSettings:
         _check("ViaPointSettings", "edge_step", self.edge_step, 0.0, strict=True)
         _check("ViaPointSettings", "shortcut_iterations", self.shortcut_iterations, 0, integer=True)
         _check("ViaPointSettings", "time_budget", self.time_budget, 0.0, strict=True)
+        _check("ViaPointSettings", "straight_hops", self.straight_hops, 0, integer=True)
         if self.planner not in VIAPOINT_PLANNERS:
             raise ValueError(
                 f"ViaPointSettings.planner must be one of {', '.join(VIAPOINT_PLANNERS)}, "

@@ -360,3 +360,49 @@ def test_via_above_refuses_bad_values(bad) -> None:
 
     with pytest.raises(ValueError, match=r"ViaPointSettings\.via_above"):
         PlannerConfig.from_dict({"viapoints": {"via_above": bad}})
+
+
+def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, monkeypatch) -> None:
+    # The straight motion is planned by the default method with the search's settings but one screen round,
+    # no rescreen and ViaPointSettings.straight_hops perturbation restarts (hops cost 6-13 s per deck seed for
+    # < 0.05 % of F).
+    from taccs.planning import direct
+    from taccs.planning.viapoints import planner
+
+    seen = []
+
+    def fake(ws, config, rng):
+        seen.append(config.search)
+        raise PlanningError("none", constraint="clearance")
+
+    monkeypatch.setattr(direct, "plan_direct", fake)
+    for hops in (0, 3):
+        cfg = _config(case1, straight_hops=hops)
+        assert planner._straight(case1_ws, cfg, np.random.default_rng(0)) is None
+    search = case1.planner_config.search
+    assert [s.hops for s in seen] == [0, 3]
+    assert all(s.max_samples == s.samples == search.samples for s in seen)
+    # Nothing else of the search's settings is changed.
+    assert all(s.rescreen_samples == 0 for s in seen)
+    restored = [
+        dataclasses.replace(
+            s, hops=search.hops, max_samples=search.max_samples, rescreen_samples=search.rescreen_samples
+        )
+        for s in seen
+    ]
+    assert restored == [search, search]
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, float("nan")])
+def test_straight_hops_refuses_bad_values(bad) -> None:
+    with pytest.raises(ValueError, match=r"ViaPointSettings\.straight_hops must be an integer >= 0"):
+        ViaPointSettings(straight_hops=bad)
+
+
+def test_straight_hops_is_recorded_in_the_plan_settings() -> None:
+    from taccs.settings import PlannerConfig
+
+    cfg = PlannerConfig(viapoints=ViaPointSettings(straight_hops=2))
+    assert cfg.to_dict()["viapoints"]["straight_hops"] == 2
+    assert PlannerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))).viapoints.straight_hops == 2
+    assert PlannerConfig.from_dict({"viapoints": {}}).viapoints.straight_hops == 0

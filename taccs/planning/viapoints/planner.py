@@ -1,7 +1,8 @@
 """The method ``"viapoints"``: the best two-phase motion through via-points, or straight when that is better.
 
 1. **Straight motion first** (``ViaPointSettings.straight``, :func:`_straight`): the default method
-   (``"direct"``, one screen round) plans the best straight motion and tells what its clearance cost: its
+   (``"direct"``, on a bounded budget: one screen round, ``straight_hops`` perturbation restarts) plans the
+   best straight motion and tells what its clearance cost: its
    Eq. 8 value against the lowest kinematic optimum it saw without clearance constraints
    (``Solution.objectives["kinematic"]``). With ``"auto"`` (default) a straight motion whose clearance costs
    at most ``via_above`` (5 %) is returned at once: a motion through via-points is never better than the
@@ -76,10 +77,22 @@ class Straight(NamedTuple):
 
 
 def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> Straight | None:
-    """The default method's best straight motion (one screen round), or None when it finds none."""
+    """The default method's best straight motion, or None when it finds none.
+
+    Its budget is bounded (``ViaPointSettings``): one screen round (a scene whose first round finds no clear
+    straight motion is the via-points' case; the doublings up to 65,536 poses took minutes on the blocked
+    scenes), no rescreen, and ``straight_hops`` perturbation restarts.
+    """
     from taccs.planning.direct import plan_direct
 
-    search = dataclasses.replace(config.search, max_samples=config.search.samples, rescreen_samples=0)
+    # No rescreen (another 16,384 poses where the clearance costs something) and no doubling: a straight
+    # motion whose clearance is costly is where the via-points are searched as well.
+    search = dataclasses.replace(
+        config.search,
+        max_samples=config.search.samples,
+        rescreen_samples=0,
+        hops=config.viapoints.straight_hops,
+    )
     try:
         sol = plan_direct(ws, config.replace(search=search), rng)
     except PlanningError as exc:
