@@ -316,7 +316,8 @@ class ViaPointSettings:
             ``SearchSettings.hops``, which this method's straight planning uses in place of the search's):
             hops stop after this many in a row found nothing better; 0 (default): none. Hops polish a
             straight motion whose clearance constraints are active, which is where the via-points are
-            searched as well; on ``viapoint_deck`` they gained under 0.05 % of F at 6-13 s per seed.
+            searched as well; on ``viapoint_deck`` they gained under 0.05 % of F at 6-13 s per seed (on
+            ``viapoint_high_deck`` 10-15 % on 2 of 10 seeds; docs/decisions.md, Straight or via-points).
     """
 
     targets: int = 4
