@@ -160,6 +160,9 @@ class SearchSettings:
             kinematic optimum found), the default method searches once more from a fresh screen of this many
             frame-2 poses and returns the better target: obstacles leave the optimum in a thin part of the
             feasible set that a first screen of ``samples`` poses often misses. 0: never.
+        diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
+            itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
+            False for a caller that discards the failure (the via-point method's straight attempt).
     """
 
     samples: int = 4096
@@ -174,6 +177,7 @@ class SearchSettings:
     pushes: int = 6
     margin: float = 0.001
     rescreen_samples: int = 16384
+    diagnose: bool = True
 
     def __post_init__(self) -> None:
         names = (
@@ -190,6 +194,8 @@ class SearchSettings:
         _check("SearchSettings", "hops", self.hops, 0, integer=True)
         _check("SearchSettings", "pushes", self.pushes, 0, integer=True)
         _check("SearchSettings", "rescreen_samples", self.rescreen_samples, 0, integer=True)
+        if not isinstance(self.diagnose, bool):
+            raise ValueError(f"SearchSettings.diagnose must be true or false, got {self.diagnose!r}")
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)

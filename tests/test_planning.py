@@ -363,6 +363,11 @@ def test_an_enclosed_task_pose_is_told_from_blocked_motions(case1) -> None:
     assert info.value.constraint == "clearance" and "method 'viapoints'" not in str(info.value)
     # Without the lid the same screen finds starts: the message is the lid's doing.
     assert plan_direct(_workspace(case1), config, np.random.default_rng(0)).objective > 0
+    # Without the diagnosis (a caller that discards the failure) the refusal cannot tell, and says so less.
+    quiet = config.replace(search=search.__class__(samples=512, max_samples=512, diagnose=False))
+    with pytest.raises(PlanningError, match="method 'viapoints'") as info:
+        plan_direct(_workspace(bad), quiet, np.random.default_rng(0))
+    assert "sampled" not in str(info.value)
 
 
 # Seed 4 (default) and seed 0 (single) ended 10.5 % above the optimum before blocked kinematic optima were

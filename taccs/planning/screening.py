@@ -243,7 +243,8 @@ def screen_starts(
         if starts:
             return Screen(starts, n_poses, n_ik, n_fit)
         if n_poses >= search.max_samples:
-            return Screen(starts, n_poses, n_ik, n_fit, _target_clear_share(ws, table, values, rng))
+            diagnosis = _target_clear_share(ws, table, values, rng) if search.diagnose else None
+            return Screen(starts, n_poses, n_ik, n_fit, diagnosis)
         # Not one candidate so far was clear: only the new poses need the scan.
         poses = sample_poses(
             ws.problem.bounds, min(n_poses, search.max_samples - n_poses), rng, faces=_FACE_SAMPLES
