@@ -65,6 +65,27 @@ def _workspace(case) -> Workspace:  # noqa: ANN001
     )
 
 
+@pytest.fixture(scope="module")
+def case1_ws(case1) -> Workspace:  # noqa: ANN001
+    return _workspace(case1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([2, 3, 4, 9, 17]))
+def test_sampled_clear_is_the_threshold_on_every_sample(case1_ws, seed: int, n_samples: int) -> None:
+    """The staged screen (targets, then arm 1's end and the middles, then the rest) passes exactly the
+    targets whose least DI over all samples of both segments, computed in one call, is >= DI_thred."""
+    from taccs.planning.sampled_clearance import sampled_clear, sampled_distance
+
+    ws = case1_ws
+    p = ws.problem
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(np.maximum(p.joint_lower, -np.pi), np.minimum(p.joint_upper, np.pi), size=(64, 12))
+    q[:16] = p.q_start + 0.05 * (q[:16] - p.q_start)  # short motions, so that some pass
+    least = sampled_distance(ws, q, n_samples, cap=p.clearance_threshold + 1.0)
+    np.testing.assert_array_equal(sampled_clear(ws, q, n_samples), least >= p.clearance_threshold)
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Branch choice: equal to brute force
 # ----------------------------------------------------------------------------------------------------------

@@ -54,12 +54,19 @@ def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int)
     thr = ws.problem.clearance_threshold
     configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
     cap = max(thr, 1e-6) * 1.0001
-    # The targets first (most failures are there), then every other sample of the survivors in one call.
-    ok = ws.clearance.distance_batch(configs[:, -1], cap=cap).distance >= thr
-    rows = np.flatnonzero(ok)
-    if rows.size:
-        rest = configs[rows, :-1].reshape(-1, configs.shape[-1])
-        d = ws.clearance.distance_batch(rest, cap=cap).distance.reshape(rows.size, -1)
+    # The targets first (most failures are there), then arm 1's end and both segments' middles, then every
+    # other sample of the survivors: each stage checks only what the ones before let through.
+    m = n_samples - 1  # samples per segment in ``configs``: segment 0 is [0, m), segment 1 is [m, 2m)
+    first = [2 * m - 1]
+    second = sorted({m - 1, (m - 1) // 2, m + (m - 1) // 2} - set(first))
+    rest = sorted(set(range(2 * m)) - set(first) - set(second))
+    ok = np.ones(k, dtype=bool)
+    for stage in (first, second, rest):
+        rows = np.flatnonzero(ok)
+        if rows.size == 0 or not stage:
+            break
+        batch = configs[rows][:, stage].reshape(-1, configs.shape[-1])
+        d = ws.clearance.distance_batch(batch, cap=cap).distance.reshape(rows.size, -1)
         ok[rows[np.any(d < thr, axis=1)]] = False
     return ok
 
