@@ -157,9 +157,11 @@ class SearchSettings:
             that the certificate between samples has room; a plan whose clearance constraint is active ends
             within about this much of the threshold.
         rescreen_samples: where the clearance costs something at the certified target (it is above the least
-            kinematic optimum found), the default method searches once more from a fresh screen of this many
-            frame-2 poses and returns the better target: obstacles leave the optimum in a thin part of the
-            feasible set that a first screen of ``samples`` poses often misses. 0: never.
+            kinematic optimum found), the default method (and single's polish) searches once more from a
+            fresh screen of this many frame-2 poses and returns the better target: obstacles leave the
+            optimum in a thin part of the feasible set that a first screen of ``samples`` poses often misses.
+            0: never. The bi-layer's polish does not rescreen: its Eq. 11 optimum has active clearance on
+            case 1 already, and a second screen doubled its time there (2.3 -> 5.1 s).
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).

@@ -9,6 +9,7 @@ search that shares no code with the planners).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -426,3 +427,36 @@ def test_constrained_starts_alternate_clear_and_colliding_and_skip_repeats() -> 
     starts = [start(3.0, 0), start(2.0, 1), start(2.5, 2), start(2.5, 2), start(1.0, 3), start(4.0, 4)]
     clear = np.array([True, False, True, True, False, True])
     assert _constrained_starts(list(range(6)), starts, clear) == [2, 4, 0, 1, 5]
+
+
+def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
+    """The second, wider screen runs only when the certified value is above the least kinematic optimum;
+    it screens ``rescreen_samples`` poses with the caller's objective kind and keeps the better target."""
+    from taccs.planning import direct
+    from taccs.planning.refine import Refined
+    from taccs.planning.screening import Screen, Start
+    from taccs.settings import PlannerConfig
+
+    def found(value: float, kinematic: float) -> direct.Found:
+        r = Refined(np.zeros(12), np.ones(2), value, True)
+        return direct.Found(r, object(), kinematic)
+
+    calls = []
+
+    def fake_screen(ws, objective, search, rng, *, kind="eq8"):  # noqa: ANN001, ANN202
+        calls.append((search.samples, search.max_samples, kind))
+        return Screen([Start(np.zeros(12), 1.0, (0, 0), np.zeros(6))], search.samples, 1, 1)
+
+    monkeypatch.setattr(direct, "screen_starts", fake_screen)
+    monkeypatch.setattr(direct, "certified_best", lambda *a, **k: found(4.5, 3.0))
+    config = PlannerConfig()
+    free = found(4.0, 4.0)  # the clearance costs nothing
+    assert direct.rescreened(None, config, free, np.random.default_rng(0)) == (free, None)
+    assert calls == []
+    blocked = found(5.0, 4.0)
+    best, again = direct.rescreened(None, config, blocked, np.random.default_rng(0), kind="eq11")
+    wide = config.search.rescreen_samples
+    assert calls == [(wide, max(wide, config.search.max_samples), "eq11")] and again.n_poses == wide
+    assert best.target.value == 4.5 and best.kinematic == 3.0  # the better target, the least kinematic value
+    off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
+    assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, None)

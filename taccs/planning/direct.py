@@ -53,6 +53,7 @@ from taccs.planning.refine import (
 )
 from taccs.planning.sampled_clearance import sampled_clear, sampled_distance
 from taccs.planning.screening import (
+    Screen,
     Start,
     branch_table,
     screen_starts,
@@ -60,7 +61,7 @@ from taccs.planning.screening import (
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["Found", "certified_best", "plan_direct"]
+__all__ = ["Found", "certified_best", "plan_direct", "rescreened"]
 
 logger = logging.getLogger(__name__)
 
@@ -317,6 +318,35 @@ def _certify_or_repair(
     return cert, r
 
 
+def rescreened(
+    ws: Workspace,
+    config: PlannerConfig,
+    found: Found,
+    rng: np.random.Generator,
+    *,
+    kind: str = "eq8",
+    progress: Progress | None = None,
+) -> tuple[Found, Screen | None]:
+    """``found``, or the better of it and what :func:`certified_best` finds from a fresh, wider screen
+    (``config.search.rescreen_samples`` poses) when the clearance costs something at ``found`` (it is above
+    the least kinematic optimum seen); returns that and the second screen (None when there was none).
+
+    Obstacles leave the optimum in a thin part of the feasible set, which the first screen's starts often
+    miss: scene C's plans fell into basins 4-42 % above it.
+    """
+    wide = config.search.rescreen_samples
+    if not wide or found.target.value <= found.kinematic + 1e-9 * abs(found.kinematic):
+        return found, None
+    search = dataclasses.replace(
+        config.search, samples=wide, max_samples=max(wide, config.search.max_samples)
+    )
+    again = screen_starts(ws, config.objective, search, rng, kind=kind)
+    second = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
+    if second is not None and second.target.value < found.target.value:
+        found = second._replace(kinematic=min(found.kinematic, second.kinematic))
+    return found, again
+
+
 def plan_direct(
     ws: Workspace, config: PlannerConfig, rng: np.random.Generator, progress: Progress | None = None
 ) -> Solution:
@@ -340,19 +370,10 @@ def plan_direct(
             "method 'viapoints')",
             constraint="clearance",
         )
-    n_poses, n_starts, screens = screen.n_poses, len(starts), 1
-    wide = config.search.rescreen_samples
-    if wide and best.target.value > best.kinematic + 1e-9 * abs(best.kinematic):
-        # The clearance costs something: the optimum lies in a thin part of the feasible set, which the
-        # first screen's starts often miss (scene C's plans fell into basins 4-40 % above it).
-        search = dataclasses.replace(
-            config.search, samples=wide, max_samples=max(wide, config.search.max_samples)
-        )
-        again = screen_starts(ws, config.objective, search, rng)
-        n_poses, n_starts, screens = n_poses + again.n_poses, n_starts + len(again.starts), 2
-        second = certified_best(ws, config, again.starts, rng, progress=progress, stage="rescreen")
-        if second is not None and second.target.value < best.target.value:
-            best = second._replace(kinematic=min(best.kinematic, second.kinematic))
+    best, again = rescreened(ws, config, best, rng, progress=progress)
+    n_poses, n_starts = screen.n_poses, len(starts)
+    if again is not None:
+        n_poses, n_starts = n_poses + again.n_poses, n_starts + len(again.starts)
     r, cert = best.target, best.certificate
     return Solution(
         q_target=r.q,
@@ -366,6 +387,6 @@ def plan_direct(
             # Without the clearance constraints: how much the obstacles cost (the via-point method's cue).
             "kinematic": {"value": best.kinematic},
         },
-        iterations={"refinements": n_starts, "screens": screens},
+        iterations={"refinements": n_starts, "screens": 1 if again is None else 2},
         stats={"poses": n_poses, "starts": n_starts},
     )

@@ -19,7 +19,9 @@ whole motion. With ``PlannerConfig.polish`` (a deviation from
 Algorithm A1, on by default) the swarm's personal bests and the screen's starts
 (:func:`taccs.planning.screening.screen_starts`) are refined in joint space, and the best certified result is
 returned if it beats the PSO's (:func:`taccs.planning.direct.certified_best`): a swarm of 10 particles often
-ends in the basin of another IK branch pair than the optimum's.
+ends in the basin of another IK branch pair than the optimum's. Where the clearance costs something at that
+result, the refinement runs once more from a wider screen (:func:`taccs.planning.direct.rescreened`,
+``polish_search.rescreen_samples``), as the default method does.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from numpy.typing import NDArray
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.planning.certification import certify_target
-from taccs.planning.direct import certified_best
+from taccs.planning.direct import certified_best, rescreened
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
@@ -132,14 +134,10 @@ def plan_single(
     best = (q_pso, times_pso, float(res.f), cert_pso) if cert_pso.ok else None
     if config.polish:
         starts = sorted([*(s for s in personal if s is not None), *screened], key=lambda s: s.value)
-        found = certified_best(
-            ws,
-            config.replace(search=config.polish_search),
-            starts,
-            rng,
-            progress=progress,
-            stage="single_refine",
-        )
+        polish = config.replace(search=config.polish_search)
+        found = certified_best(ws, polish, starts, rng, progress=progress, stage="single_refine")
+        if found is not None:
+            found = rescreened(ws, polish, found, rng, progress=progress)[0]
         if found is not None and (best is None or found.target.value < best[2]):
             r, cert = found.target, found.certificate
             best = (r.q, r.times, r.value, cert)
