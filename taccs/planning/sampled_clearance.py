@@ -31,6 +31,12 @@ def _motion_samples(q_start: NDArray[np.float64], q_targets: NDArray[np.float64]
     )
 
 
+def _cap(threshold: float) -> float:
+    """The envelope's distance cap for a yes/no test at ``threshold`` [m]: just above it, so the kernel culls
+    every pair already known to be clear of it (:mod:`taccs.collision.clearance`)."""
+    return max(threshold, 1e-6) * 1.0001
+
+
 def sampled_distance(
     ws: Workspace, q_targets: NDArray[np.float64], n_samples: int, cap: float
 ) -> NDArray[np.float64]:
@@ -53,7 +59,7 @@ def sampled_clear(ws: Workspace, q_targets: NDArray[np.float64], n_samples: int)
         return np.zeros(0, dtype=bool)
     thr = ws.problem.clearance_threshold
     configs = _motion_samples(ws.problem.q_start, q_targets, n_samples)
-    cap = max(thr, 1e-6) * 1.0001
+    cap = _cap(thr)
     # The targets first (most failures are there), then arm 1's end and both segments' middles, then every
     # other sample of the survivors: each stage checks only what the ones before let through.
     m = n_samples - 1  # samples per segment in ``configs``: segment 0 is [0, m), segment 1 is [m, 2m)
@@ -85,4 +91,4 @@ def target_clear(ws: Workspace, q_targets: NDArray[np.float64]) -> NDArray[np.bo
     thr = ws.problem.clearance_threshold
     if len(q_targets) == 0:
         return np.zeros(0, dtype=bool)
-    return ws.clearance.distance_batch(q_targets, cap=max(thr, 1e-6) * 1.0001).distance >= thr
+    return ws.clearance.distance_batch(q_targets, cap=_cap(thr)).distance >= thr
