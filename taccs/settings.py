@@ -144,8 +144,8 @@ class SearchSettings:
         max_constrained: at most this many refinements with the clearance constraints per search (they cost
             about 0.1-1 s each; the kinematic ones a few ms).
         hops: perturbation restarts from the best certified target when its clearance constraints are active
-            (:func:`taccs.planning.direct.certified_best`) stop after this many in a row found nothing
-            better (and after four times as many in all); 0: none.
+            (:func:`taccs.planning.direct.hopped`, after the rescreen) stop after this many in a row found
+            nothing better (and after four times as many in all); 0: none.
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ),
             alternately the lowest clear start and the lowest colliding one.
@@ -157,11 +157,9 @@ class SearchSettings:
             that the certificate between samples has room; a plan whose clearance constraint is active ends
             within about this much of the threshold.
         rescreen_samples: where the clearance costs something at the certified target (it is above the least
-            kinematic optimum found), the default method (and single's polish) searches once more from a
-            fresh screen of this many frame-2 poses and returns the better target: obstacles leave the
-            optimum in a thin part of the feasible set that a first screen of ``samples`` poses often misses.
-            0: never. The bi-layer's polish does not rescreen: its Eq. 11 optimum has active clearance on
-            case 1 already, and a second screen doubled its time there (2.3 -> 5.1 s).
+            kinematic optimum found), the search (every method's refinement) runs once more from a fresh
+            screen of this many frame-2 poses and keeps the better target: obstacles leave the optimum in a
+            thin part of the feasible set that a first screen of ``samples`` poses often misses. 0: never.
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).

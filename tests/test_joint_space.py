@@ -41,7 +41,10 @@ def _numeric(fun, x: np.ndarray) -> np.ndarray:  # noqa: ANN001
     for i in range(x.size):
         e = np.zeros_like(x)
         e[i] = STEP
-        cols.append((fun(x + e) - fun(x - e)) / (2 * STEP))
+        # Wrapped: an orientation row jumps by 2 pi where its angle crosses +-pi (every true difference
+        # over the step is far below pi).
+        diff = fun(x + e) - fun(x - e)
+        cols.append(((diff + np.pi) % (2 * np.pi) - np.pi) / (2 * STEP))
     return np.stack(cols, axis=1)
 
 

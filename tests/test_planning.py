@@ -415,9 +415,9 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
         assert plan.iterations["screens"] == 2
 
 
-def test_constrained_starts_alternate_clear_and_colliding_and_skip_repeats() -> None:
-    """A blocked optimum's constrained refinements: lowest clear start, lowest colliding one, and so on; a
-    start given twice (a seeded swarm's personal best equal to a screened start) is refined once."""
+def test_constrained_starts_clear_first_and_skip_repeats() -> None:
+    """A blocked optimum's constrained refinements: the clear starts by value, then the colliding ones by
+    value; a start given twice (a seeded swarm's personal best equal to a screened start) is refined once."""
     from taccs.planning.direct import _constrained_starts
     from taccs.planning.screening import Start
 
@@ -426,7 +426,7 @@ def test_constrained_starts_alternate_clear_and_colliding_and_skip_repeats() -> 
 
     starts = [start(3.0, 0), start(2.0, 1), start(2.5, 2), start(2.5, 2), start(1.0, 3), start(4.0, 4)]
     clear = np.array([True, False, True, True, False, True])
-    assert _constrained_starts(list(range(6)), starts, clear) == [2, 4, 0, 1, 5]
+    assert _constrained_starts(list(range(6)), starts, clear) == [2, 0, 5, 4, 1]
 
 
 def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:

@@ -14,9 +14,11 @@
   minimising f_b2 (Eq. 12, arm 1) and f_b3 (Eq. 13, arm 2), feasible when the arm's limits hold.
 
 With ``PlannerConfig.polish`` (a deviation from Algorithm A2, on by default) layer 1's personal bests and the
-screen's starts for Eq. 11 are refined in joint space under the full motion constraints, the best certified
-one is the layer-1 result (so the judgement is part of the refinement), and layer 2's times are replaced by
-the closed-form optimum (:func:`taccs.planning.timing.best_times`) when it is lower. Eq. 11 is not Eq. 8:
+screen's starts for Eq. 11 are refined in joint space under the full motion constraints (the default method's
+search, :func:`taccs.planning.direct.search_targets`: a second, wider screen and hops where the clearance
+costs something, as it does at case 1's Eq. 11 optimum), the best certified one is the layer-1 result (so
+the judgement is part of the refinement), and layer 2's times are replaced by the closed-form optimum
+(:func:`taccs.planning.timing.best_times`) when it is lower. Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
 """
 
@@ -30,7 +32,7 @@ from numpy.typing import NDArray
 from taccs.description.joints import ARM1, ARM2, ARMS
 from taccs.errors import PlanningError
 from taccs.planning.certification import certify_target
-from taccs.planning.direct import certified_best
+from taccs.planning.direct import search_targets
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
 from taccs.planning.pso import pso_minimize
@@ -185,7 +187,7 @@ def plan_bilayer(
             chosen = (r, cert)
         if config.polish:
             starts = sorted([best, *others, *screened], key=lambda s: s.value)
-            found = certified_best(
+            found, _ = search_targets(
                 ws,
                 config.replace(search=config.polish_search),
                 starts,

@@ -13,11 +13,11 @@ six frame-2 variables and one of the 64 IK branch pairs. So:
    stalls (the box faces and arm-1 J5 = 0).
 3. **Certify** (:func:`taccs.planning.certification.certify_motion`) in increasing objective order; the first
    certified one is the best. A refinement whose motion fails the certificate between samples is refined
-   again with the failing sample imposed. Where the clearance costs something, perturbation restarts
-   (:func:`_hop`) follow while they find better targets.
+   again with the failing sample imposed.
 4. **Rescreen**: where the clearance costs something, steps 1-3 run once more from a fresh, wider screen
-   (``SearchSettings.rescreen_samples`` poses) and the better target is returned. Obstacles leave the
+   (``SearchSettings.rescreen_samples`` poses) and the better target is kept. Obstacles leave the
    optimum in a thin part of the feasible set, and which basin the refinements end in depends on the starts.
+   The hops then start from it (:func:`search_targets`: the same search serves the three methods).
 
 This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
 is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import heapq
-import itertools
 import logging
 from collections.abc import Callable
 from typing import NamedTuple
@@ -61,7 +60,7 @@ from taccs.planning.screening import (
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["Found", "certified_best", "plan_direct", "rescreened"]
+__all__ = ["Found", "certified_best", "hopped", "plan_direct", "rescreened", "search_targets"]
 
 logger = logging.getLogger(__name__)
 
@@ -88,12 +87,14 @@ _TIE_SAMPLES = 17
 
 
 class Found(NamedTuple):
-    """What :func:`certified_best` found: the best certified target, its certificate, and the lowest
-    objective of the kinematic optima it saw (no clearance constraint: what the clearance cost)."""
+    """What :func:`certified_best` found: the best certified target, its certificate, the lowest objective
+    of the kinematic optima it saw (no clearance constraint: what the clearance cost), and whether
+    refinements with the clearance constraints were needed (then hops may lead lower: :func:`hopped`)."""
 
     target: Refined
     certificate: MotionCertificate
     kinematic: float
+    constrained: bool = False
 
 
 def certified_best(
@@ -112,8 +113,7 @@ def certified_best(
     increasing objective order: a kinematic optimum whose motion keeps the clearance is certified; one that
     does not is refined again with the clearance constraints and goes back into the queue with its new value;
     a start is certified as it is. The first certified candidate is the best of the queue: nothing left has a
-    lower value, and a constrained refinement is never better than the kinematic one it comes from. If the
-    clearance was active, perturbation restarts from it follow (:func:`_hop`, ``SearchSettings.hops``).
+    lower value, and a constrained refinement is never better than the kinematic one it comes from.
 
     Returns:
         The target, its certificate and the least kinematic optimum, or None when nothing was certified.
@@ -172,9 +172,6 @@ def certified_best(
         # if it fails, its refinements are in the queue; repairing it would be a costly refinement more.
         cert, r = _certify_or_repair(ws, config, r, kind, repair=what != "start")
         if cert.ok:
-            # Hops explore the boundary of the feasible set; when the clearance costs nothing (the certified
-            # value is the lowest kinematic optimum found) they cannot lead lower.
-            active = r.value > best_free + 1e-9 * abs(best_free)
             logger.debug(
                 "certified %.6f (%s, from a start of branch %s, screen value %.6f)",
                 r.value,
@@ -182,32 +179,25 @@ def certified_best(
                 starts[k].branch,
                 starts[k].value,
             )
-            if n_constrained and config.search.hops and active:
-                r, cert = _hop(ws, config, r, cert, kind, rng)
-            return Found(r, cert, min(best_free, r.value))
+            return Found(r, cert, min(best_free, r.value), n_constrained > 0)
     return None
 
 
 def _constrained_starts(group: list[int], starts: list[Start], clear: NDArray[np.bool_]) -> list[int]:
     """The order in which the starts ``group`` of one blocked kinematic optimum are refined with the
-    clearance: the lowest start whose motion is clear at the screen's samples, then the lowest of the others,
-    and so on alternately.
+    clearance: those whose motion is clear at the screen's samples by value, then the others by value.
 
-    A clear start keeps its refinement clear from the first step; a colliding one (a bi-layer swarm's starts
-    are clear at their targets only) must first be restored, which often fails, but the lowest of them lies
-    nearest the optimum. Scene B's bi-layer (seed 4) lost its budget to three colliding starts and ended
-    +8.7 %; refining only clear starts cost scene A's bi-layer the one that led to its optimum.
+    A clear start keeps its refinement clear from the first step. A colliding one (a bi-layer swarm's starts
+    are clear at their targets only) must first be restored, which mostly fails and is slow: on scene A's
+    bi-layer (seed 1) 13 of 14 colliding starts never got clear, at 0.2-2 s each, while 4 of 12 clear ones
+    reached the optimum's basin.
     """
     by_value: list[int] = []
     for j in sorted(group, key=lambda j: starts[j].value):
         # The same start twice (a swarm seeded from the screen keeps screened starts as personal bests).
         if not any(np.allclose(starts[j].q, starts[i].q, atol=1e-9) for i in by_value):
             by_value.append(j)
-    ordered = [[j for j in by_value if clear[j]], [j for j in by_value if not clear[j]]]
-    out = []
-    for pair in itertools.zip_longest(*ordered):
-        out.extend(j for j in pair if j is not None)
-    return out
+    return [j for j in by_value if clear[j]] + [j for j in by_value if not clear[j]]
 
 
 def _clearest_variant(ws: Workspace, objective: ObjectiveSettings, r: Refined, kind: str) -> np.ndarray:
@@ -335,7 +325,7 @@ def rescreened(
     miss: scene C's plans fell into basins 4-42 % above it.
     """
     wide = config.search.rescreen_samples
-    if not wide or found.target.value <= found.kinematic + 1e-9 * abs(found.kinematic):
+    if not wide or not _clearance_costs(found):
         return found, None
     search = dataclasses.replace(
         config.search, samples=wide, max_samples=max(wide, config.search.max_samples)
@@ -345,6 +335,46 @@ def rescreened(
     if second is not None and second.target.value < found.target.value:
         found = second._replace(kinematic=min(found.kinematic, second.kinematic))
     return found, again
+
+
+def hopped(
+    ws: Workspace, config: PlannerConfig, found: Found, rng: np.random.Generator, *, kind: str = "eq8"
+) -> Found:
+    """``found`` after perturbation restarts (:func:`_hop`, ``config.search.hops``) where its clearance
+    constraints are active: hops explore the boundary of the feasible set, and when the clearance costs
+    nothing (the certified value is the lowest kinematic optimum seen) they cannot lead lower."""
+    if not (found.constrained and config.search.hops and _clearance_costs(found)):
+        return found
+    r, cert = _hop(ws, config, found.target, found.certificate, kind, rng)
+    return found._replace(target=r, certificate=cert)
+
+
+def _clearance_costs(found: Found) -> bool:
+    return found.target.value > found.kinematic + 1e-9 * abs(found.kinematic)
+
+
+def search_targets(
+    ws: Workspace,
+    config: PlannerConfig,
+    starts: list[Start],
+    rng: np.random.Generator,
+    *,
+    kind: str = "eq8",
+    progress: Progress | None = None,
+    stage: str = "refine",
+) -> tuple[Found | None, Screen | None]:
+    """The search of every method's refinement: :func:`certified_best` from the starts, then
+    :func:`rescreened`, then :func:`hopped` from the better of the two; returns the target found (None if
+    nothing was certified) and the second screen (None when there was none).
+
+    The hops come once, at the end: from the first round's target they cost as much and were often
+    overtaken by the second round (case 1's bi-layer spent 0.8-2 s on them).
+    """
+    found = certified_best(ws, config, starts, rng, kind=kind, progress=progress, stage=stage)
+    if found is None:
+        return None, None
+    found, again = rescreened(ws, config, found, rng, kind=kind, progress=progress)
+    return hopped(ws, config, found, rng, kind=kind), again
 
 
 def plan_direct(
@@ -362,7 +392,7 @@ def plan_direct(
         progress("screen", 1, min((s.value for s in starts), default=float("inf")))
     if not starts:
         raise screen.failure(ws.problem.name, ws.problem.clearance_threshold)
-    best = certified_best(ws, config, starts, rng, progress=progress)
+    best, again = search_targets(ws, config, starts, rng, progress=progress)
     if best is None:
         raise PlanningError(
             f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "
@@ -370,7 +400,6 @@ def plan_direct(
             "method 'viapoints')",
             constraint="clearance",
         )
-    best, again = rescreened(ws, config, best, rng, progress=progress)
     n_poses, n_starts = screen.n_poses, len(starts)
     if again is not None:
         n_poses, n_starts = n_poses + again.n_poses, n_starts + len(again.starts)

@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from taccs.description.joints import ARM1, ARM2
+from taccs.description.joints import ARM1, ARM2, N_JOINTS
 from taccs.kinematics.pose import frame2_params
 from taccs.planning.joint_space import JointSpaceProblem, full_angle_range, segment_configs, solve
 from taccs.planning.objectives import f_b1, f_s
@@ -63,6 +63,8 @@ _FK_TOL = 1e-9
 _MIN_RADIUS = 1e-3
 #: Rejected steps in a row from a clear point that end the constrained refinement.
 _MAX_REJECTED = 3
+#: Steps of the search for a pair's true minimum between the samples (:func:`_pair_minima`).
+_MINIMUM_STEPS = 4
 #: Rounds a constrained refinement may spend getting clear from a colliding start (each solve there carries
 #: the rows of every overlapping pair; one bi-layer refinement spent 180 s restoring and never got clear).
 _MAX_RESTORING = 10
@@ -140,17 +142,75 @@ def _close_rows(
         minimum = (d <= padded[:-2]) & (d <= padded[2:]) & (d < level)
         for i, c in zip(*np.nonzero(minimum), strict=True):
             rows.add((seg, float(sig[i]), int(c)))
-        # The true minimum of a pair lies between samples: add it where a parabola through the sampled
-        # minimum and its neighbours puts it (rounded, so that rows of nearby solves coincide).
-        for i, c in zip(*np.nonzero(minimum), strict=True):
-            if 0 < i < len(sig) - 1 and np.isfinite(d[i - 1, c]) and np.isfinite(d[i + 1, c]):
-                a, b, e = d[i - 1, c], d[i, c], d[i + 1, c]
-                curvature = a - 2.0 * b + e
-                step = sig[i + 1] - sig[i]
-                if curvature > 0.0 and np.isclose(sig[i] - sig[i - 1], step):
-                    shift = 0.5 * (a - e) / curvature  # in sample spacings, within [-0.5, 0.5]
-                    rows.add((seg, round(float(sig[i] + shift * step), 6), int(c)))
+        # The true minimum of a pair lies between samples, and near an obstacle's edge it dips steeply (on
+        # scene A 2.5 mm below the samples, within 1/64 of sigma): locate it (:func:`_pair_minima`), count
+        # its distance in ``least`` (else a step is accepted whose motion dips below the level between
+        # samples, and the certificate refuses it) and impose a row there.
+        i_min, c_min = np.nonzero(minimum)
+        inner = (i_min > 0) & (i_min < len(sig) - 1)
+        i_min, c_min = i_min[inner], c_min[inner]
+        inner = np.isfinite(d[i_min - 1, c_min]) & np.isfinite(d[i_min + 1, c_min])
+        i_min, c_min = i_min[inner], c_min[inner]
+        if i_min.size:
+            sig_star, d_star = _pair_minima(ws, seg, q, sig, d, i_min, c_min)
+            least = min(least, float(d_star.min()))
+            for t, c in zip(sig_star.tolist(), c_min.tolist(), strict=True):
+                rows.add((seg, round(t, 6), int(c)))
     return rows, least
+
+
+def _pair_minima(
+    ws: Workspace,
+    seg: int,
+    q: NDArray[np.float64],
+    sig: NDArray[np.float64],
+    d: NDArray[np.float64],
+    i_min: NDArray[np.intp],
+    c_min: NDArray[np.intp],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Where between its neighbouring samples each sampled minimum ``d[i_min, c_min]`` of a pair's exact
+    distance along segment ``seg`` really lies, and its distance there: shapes (K,), (K,) [-, m].
+
+    Near an obstacle's edge the distance along a segment has a kink (a V), where parabolic interpolation
+    converges slowly: the bracket is cut instead where the tangents at its ends meet (exact for a V, and
+    superlinear on a smooth minimum), the slope being Coal's gradient along the segment. All K minima are
+    searched at once, one batch of :meth:`~taccs.collision.pair_gradients.PairDistances.evaluate` per step.
+    """
+    qs = ws.problem.q_start
+    stroke = np.zeros(N_JOINTS)
+    arm = ARM1 if seg == 0 else ARM2
+    stroke[arm] = q[arm] - qs[arm]  # d config / d sigma on this segment
+    k = i_min.size
+    select = np.zeros((3 * k, len(ws.pairs)), dtype=bool)
+    select[np.arange(3 * k), np.tile(c_min, 3)] = True
+
+    def value_slope(s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        n = s.size
+        rows = np.arange(n)
+        dist, grad = ws.pairs.evaluate(segment_configs(qs, q, seg, s), select[:n], gradient=True)
+        cols = np.tile(c_min, n // k)
+        return dist[rows, cols], grad[rows, cols] @ stroke
+
+    x3 = np.concatenate([sig[i_min - 1], sig[i_min], sig[i_min + 1]])
+    y3, s3 = value_slope(x3)
+    (xa, xb, xc), (ya, yb, yc), (sa, sb, sc) = x3.reshape(3, k), y3.reshape(3, k), s3.reshape(3, k)
+    best_x, best_y = xb.copy(), yb.copy()
+    # The half of the bracket that the middle sample's slope points into.
+    down = sb < 0.0
+    xa, ya, sa = np.where(down, xb, xa), np.where(down, yb, ya), np.where(down, sb, sa)
+    xc, yc, sc = np.where(down, xc, xb), np.where(down, yc, yb), np.where(down, sc, sb)
+    for _ in range(_MINIMUM_STEPS):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = (yc - ya + sa * xa - sc * xc) / (sa - sc)
+        ok = (sa < 0.0) & (sc > 0.0) & (u > xa) & (u < xc)
+        u = np.where(ok, u, 0.5 * (xa + xc))
+        yu, su = value_slope(u)
+        better = yu < best_y
+        best_x, best_y = np.where(better, u, best_x), np.where(better, yu, best_y)
+        left = su < 0.0  # the minimum lies right of u
+        xa, ya, sa = np.where(left, u, xa), np.where(left, yu, ya), np.where(left, su, sa)
+        xc, yc, sc = np.where(left, xc, u), np.where(left, yc, yu), np.where(left, sc, su)
+    return best_x, best_y
 
 
 def close_rows_at(

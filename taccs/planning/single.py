@@ -18,10 +18,9 @@ point at all (random times mostly break the velocity limits). The PSO's result i
 whole motion. With ``PlannerConfig.polish`` (a deviation from
 Algorithm A1, on by default) the swarm's personal bests and the screen's starts
 (:func:`taccs.planning.screening.screen_starts`) are refined in joint space, and the best certified result is
-returned if it beats the PSO's (:func:`taccs.planning.direct.certified_best`): a swarm of 10 particles often
-ends in the basin of another IK branch pair than the optimum's. Where the clearance costs something at that
-result, the refinement runs once more from a wider screen (:func:`taccs.planning.direct.rescreened`,
-``polish_search.rescreen_samples``), as the default method does.
+returned if it beats the PSO's (:func:`taccs.planning.direct.search_targets`, the default method's search:
+where the clearance costs something, a second, wider screen and hops): a swarm of 10 particles often ends in
+the basin of another IK branch pair than the optimum's.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ from numpy.typing import NDArray
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.planning.certification import certify_target
-from taccs.planning.direct import certified_best, rescreened
+from taccs.planning.direct import search_targets
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
@@ -135,9 +134,7 @@ def plan_single(
     if config.polish:
         starts = sorted([*(s for s in personal if s is not None), *screened], key=lambda s: s.value)
         polish = config.replace(search=config.polish_search)
-        found = certified_best(ws, polish, starts, rng, progress=progress, stage="single_refine")
-        if found is not None:
-            found = rescreened(ws, polish, found, rng, progress=progress)[0]
+        found = search_targets(ws, polish, starts, rng, progress=progress, stage="single_refine")[0]
         if found is not None and (best is None or found.target.value < best[2]):
             r, cert = found.target, found.certificate
             best = (r.q, r.times, r.value, cert)
