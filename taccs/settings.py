@@ -160,6 +160,10 @@ class SearchSettings:
             kinematic optimum found), the search (every method's refinement) runs once more from a fresh
             screen of this many frame-2 poses and keeps the better target: obstacles leave the optimum in a
             thin part of the feasible set that a first screen of ``samples`` poses often misses. 0: never.
+        rescreens: at most this many such screens; the next one runs while the last one's target differs
+            from the best so far by more than ``agree`` (a fraction of it): two rounds that end in different
+            basins say that the basins' attraction is a matter of the starts.
+        agree: see ``rescreens`` (0.001: 0.1 %).
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).
@@ -177,6 +181,8 @@ class SearchSettings:
     pushes: int = 6
     margin: float = 0.001
     rescreen_samples: int = 16384
+    rescreens: int = 3
+    agree: float = 0.001
     diagnose: bool = True
 
     def __post_init__(self) -> None:
@@ -194,6 +200,8 @@ class SearchSettings:
         _check("SearchSettings", "hops", self.hops, 0, integer=True)
         _check("SearchSettings", "pushes", self.pushes, 0, integer=True)
         _check("SearchSettings", "rescreen_samples", self.rescreen_samples, 0, integer=True)
+        _check("SearchSettings", "rescreens", self.rescreens, 1, integer=True)
+        _check("SearchSettings", "agree", self.agree, 0.0)
         if not isinstance(self.diagnose, bool):
             raise ValueError(f"SearchSettings.diagnose must be true or false, got {self.diagnose!r}")
         if self.exact_samples != 0:

@@ -412,7 +412,7 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
     # samples may sit a little above it between the constraint samples).
     assert case.clearance_threshold <= plan.min_clearance_exact <= case.clearance_threshold + 0.005
     if method == "direct":  # the clearance costs something: a second, wider screen was searched
-        assert plan.iterations["screens"] == 2
+        assert plan.iterations["screens"] >= 2
 
 
 def test_constrained_starts_clear_first_and_skip_repeats() -> None:
@@ -429,9 +429,10 @@ def test_constrained_starts_clear_first_and_skip_repeats() -> None:
     assert _constrained_starts(list(range(6)), starts, clear) == [2, 0, 5, 4, 1]
 
 
-def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
-    """The second, wider screen runs only when the certified value is above the least kinematic optimum;
-    it screens ``rescreen_samples`` poses with the caller's objective kind and keeps the better target."""
+def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agree(monkeypatch) -> None:
+    """Wider screens run only when the certified value is above the least kinematic optimum; each screens
+    ``rescreen_samples`` poses with the caller's objective kind, the best target is kept, and another round
+    follows while a round's target differs from the best so far (at most ``rescreens`` rounds)."""
     from taccs.planning import direct
     from taccs.planning.refine import Refined
     from taccs.planning.screening import Screen, Start
@@ -442,21 +443,28 @@ def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
         return direct.Found(r, object(), kinematic)
 
     calls = []
+    rounds: list[float] = []
 
     def fake_screen(ws, objective, search, rng, *, kind="eq8"):  # noqa: ANN001, ANN202
         calls.append((search.samples, search.max_samples, kind))
         return Screen([Start(np.zeros(12), 1.0, (0, 0), np.zeros(6))], search.samples, 1, 1)
 
     monkeypatch.setattr(direct, "screen_starts", fake_screen)
-    monkeypatch.setattr(direct, "certified_best", lambda *a, **k: found(4.5, 3.0))
+    monkeypatch.setattr(direct, "certified_best", lambda *a, **k: found(rounds.pop(0), 3.0))
     config = PlannerConfig()
     free = found(4.0, 4.0)  # the clearance costs nothing
-    assert direct.rescreened(None, config, free, np.random.default_rng(0)) == (free, None)
+    assert direct.rescreened(None, config, free, np.random.default_rng(0)) == (free, [])
     assert calls == []
     blocked = found(5.0, 4.0)
-    best, again = direct.rescreened(None, config, blocked, np.random.default_rng(0), kind="eq11")
+    rounds[:] = [4.5, 4.5002]  # the second round agrees with the first (within 0.1 %): no third
+    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0), kind="eq11")
     wide = config.search.rescreen_samples
-    assert calls == [(wide, max(wide, config.search.max_samples), "eq11")] and again.n_poses == wide
-    assert best.target.value == 4.5 and best.kinematic == 3.0  # the better target, the least kinematic value
+    assert calls == [(wide, max(wide, config.search.max_samples), "eq11")] * 2
+    assert [s.n_poses for s in screens] == [wide, wide]
+    assert best.target.value == 4.5 and best.kinematic == 3.0  # the best target, the least kinematic value
+    calls.clear()
+    rounds[:] = [4.5, 4.2, 4.9, 4.0]  # never agree: ``rescreens`` rounds
+    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    assert len(calls) == len(screens) == config.search.rescreens and best.target.value == 4.2
     off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
-    assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, None)
+    assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, [])

@@ -316,25 +316,36 @@ def rescreened(
     *,
     kind: str = "eq8",
     progress: Progress | None = None,
-) -> tuple[Found, Screen | None]:
-    """``found``, or the better of it and what :func:`certified_best` finds from a fresh, wider screen
-    (``config.search.rescreen_samples`` poses) when the clearance costs something at ``found`` (it is above
-    the least kinematic optimum seen); returns that and the second screen (None when there was none).
+) -> tuple[Found, list[Screen]]:
+    """``found``, or the best of it and what :func:`certified_best` finds from fresh, wider screens
+    (``config.search.rescreen_samples`` poses each) when the clearance costs something at ``found`` (it is
+    above the least kinematic optimum seen); returns that and the screens searched (none when the clearance
+    costs nothing).
 
-    Obstacles leave the optimum in a thin part of the feasible set, which the first screen's starts often
-    miss: scene C's plans fell into basins 4-42 % above it.
+    Obstacles leave the optimum in a thin part of the feasible set, which one screen's starts often miss:
+    scene C's plans fell into basins 4-42 % above it. A round whose target differs from the best so far by
+    more than ``config.search.agree`` is followed by another (at most ``config.search.rescreens``): the
+    rounds ended in different basins, so which basin a round ends in is a matter of its starts.
     """
-    wide = config.search.rescreen_samples
-    if not wide or not _clearance_costs(found):
-        return found, None
+    st = config.search
+    if not st.rescreen_samples or not _clearance_costs(found):
+        return found, []
     search = dataclasses.replace(
-        config.search, samples=wide, max_samples=max(wide, config.search.max_samples)
+        st, samples=st.rescreen_samples, max_samples=max(st.rescreen_samples, st.max_samples)
     )
-    again = screen_starts(ws, config.objective, search, rng, kind=kind)
-    second = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
-    if second is not None and second.target.value < found.target.value:
-        found = second._replace(kinematic=min(found.kinematic, second.kinematic))
-    return found, again
+    screens = []
+    for _ in range(st.rescreens):
+        again = screen_starts(ws, config.objective, search, rng, kind=kind)
+        screens.append(again)
+        other = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
+        if other is None:
+            continue
+        before = found.target.value
+        if other.target.value < before:
+            found = other._replace(kinematic=min(found.kinematic, other.kinematic))
+        if abs(other.target.value - before) <= st.agree * abs(before):
+            break
+    return found, screens
 
 
 def hopped(
@@ -362,19 +373,19 @@ def search_targets(
     kind: str = "eq8",
     progress: Progress | None = None,
     stage: str = "refine",
-) -> tuple[Found | None, Screen | None]:
+) -> tuple[Found | None, list[Screen]]:
     """The search of every method's refinement: :func:`certified_best` from the starts, then
-    :func:`rescreened`, then :func:`hopped` from the better of the two; returns the target found (None if
-    nothing was certified) and the second screen (None when there was none).
+    :func:`rescreened`, then :func:`hopped` from the best of the rounds; returns the target found (None if
+    nothing was certified) and the further screens searched.
 
     The hops come once, at the end: from the first round's target they cost as much and were often
     overtaken by the second round (case 1's bi-layer spent 0.8-2 s on them).
     """
     found = certified_best(ws, config, starts, rng, kind=kind, progress=progress, stage=stage)
     if found is None:
-        return None, None
-    found, again = rescreened(ws, config, found, rng, kind=kind, progress=progress)
-    return hopped(ws, config, found, rng, kind=kind), again
+        return None, []
+    found, screens = rescreened(ws, config, found, rng, kind=kind, progress=progress)
+    return hopped(ws, config, found, rng, kind=kind), screens
 
 
 def plan_direct(
@@ -392,7 +403,7 @@ def plan_direct(
         progress("screen", 1, min((s.value for s in starts), default=float("inf")))
     if not starts:
         raise screen.failure(ws.problem.name, ws.problem.clearance_threshold)
-    best, again = search_targets(ws, config, starts, rng, progress=progress)
+    best, screens = search_targets(ws, config, starts, rng, progress=progress)
     if best is None:
         raise PlanningError(
             f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "
@@ -401,7 +412,7 @@ def plan_direct(
             constraint="clearance",
         )
     n_poses, n_starts = screen.n_poses, len(starts)
-    if again is not None:
+    for again in screens:
         n_poses, n_starts = n_poses + again.n_poses, n_starts + len(again.starts)
     r, cert = best.target, best.certificate
     return Solution(
@@ -416,6 +427,6 @@ def plan_direct(
             # Without the clearance constraints: how much the obstacles cost (the via-point method's cue).
             "kinematic": {"value": best.kinematic},
         },
-        iterations={"refinements": n_starts, "screens": 1 if again is None else 2},
+        iterations={"refinements": n_starts, "screens": 1 + len(screens)},
         stats={"poses": n_poses, "starts": n_starts},
     )
