@@ -460,3 +460,26 @@ def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
     assert best.target.value == 4.5 and best.kinematic == 3.0  # the better target, the least kinematic value
     off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
     assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, None)
+
+
+def test_a_repair_asks_for_little_margin_first() -> None:
+    """A refined scene C target whose certificate fails 0.4 mm below the threshold between samples: the
+    repair certifies it within 0.3 % of the best known (the objective pays about 0.3 % per millimetre of
+    clearance there; a repair asking for twice the refinement's margin ended 1.3-1.7 % above it)."""
+    from taccs.case import load_case
+    from taccs.planning.certification import certify_target
+    from taccs.planning.direct import _certify_or_repair
+    from taccs.planning.refine import evaluate_target
+
+    case = load_case("sceneC_under_shelf")
+    ws, config = _workspace(case), case.planner_config
+    q = np.array(
+        [0.12929680841351354, -0.18272078336550615, 2.1025434699561316, 0.0, -0.268822981086819,
+         1.056503596906476, -1.516680965715376, 0.6396078943399434, 0.0, 0.24578669709266954,
+         -0.6684791680552078, 0.2699248084108248]
+    )  # fmt: skip
+    r = evaluate_target(ws, q, config.objective)
+    assert not certify_target(ws, q, r.times, config.certification).ok
+    cert, repaired = _certify_or_repair(ws, config, r, "eq8")
+    reference = _best_known("sceneC_under_shelf") or 10.5859
+    assert cert.ok and 2.0 * repaired.value <= reference * 1.003  # F = 2 f_s with w1 = w2 = 1/2

@@ -67,8 +67,11 @@ logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, float], None]
 
-#: Refinements of one start after a failed certificate (each imposes the failing sample).
-_RECERTIFY_ROUNDS = 3
+#: Refinements of one target after a failed certificate (each imposes the failing sample), with the clearance
+#: margin scaled by these factors in turn. Where the clearance decides the optimum every millimetre asked
+#: costs: on scene C a target refined to 10.547 (failing by 0.4 mm between samples) was repaired to 10.598
+#: with a quarter of the margin and to 10.72-10.77 with twice it.
+_REPAIR_MARGINS = (0.25, 0.5, 1.0, 2.0)
 #: A kinematic optimum colliding by at most this much beyond the threshold is also pushed out of the
 #: collision directly [m] (deeper ones take many trust-region steps, each with the rows of every overlapping
 #: pair: one from 0.29 m beyond took 20 s and never got clear).
@@ -296,7 +299,7 @@ def _certify_or_repair(
 ) -> tuple:
     cert = certify_target(ws, r.q, r.times, config.certification)
     rows: set[tuple[int, float, int]] = set()
-    for _ in range(_RECERTIFY_ROUNDS if repair else 0):
+    for factor in _REPAIR_MARGINS if repair else ():
         if cert.ok or cert.constraint != "clearance":
             break
         logger.debug("%.6f not certified (%s): repaired", r.value, cert.reason)
@@ -308,7 +311,7 @@ def _certify_or_repair(
             config.objective,
             config.refine,
             kind=kind,
-            margin=2 * config.search.margin,
+            margin=factor * config.search.margin,
             extra_rows=rows,
         )
         if not r2.ok:
