@@ -162,6 +162,10 @@ class SearchSettings:
             optimum in a thin part of the feasible set that a first screen of ``samples`` poses often misses.
             0: never. The bi-layer's polish does not rescreen: its Eq. 11 optimum has active clearance on
             case 1 already, and a second screen doubled its time there (2.3 -> 5.1 s).
+        sweep_starts: after the rescreen, where the clearance still costs something, up to this many
+            sampled-clear targets of the certified target's IK branch pairs (with the pairs that meet it
+            near a singularity), spread over a fresh screen's box, are refined with the clearance
+            constraints, in rounds while they improve (:func:`taccs.planning.direct.pair_sweep`); 0: none.
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).
@@ -179,6 +183,7 @@ class SearchSettings:
     pushes: int = 6
     margin: float = 0.001
     rescreen_samples: int = 16384
+    sweep_starts: int = 8
     diagnose: bool = True
 
     def __post_init__(self) -> None:
@@ -196,6 +201,7 @@ class SearchSettings:
         _check("SearchSettings", "hops", self.hops, 0, integer=True)
         _check("SearchSettings", "pushes", self.pushes, 0, integer=True)
         _check("SearchSettings", "rescreen_samples", self.rescreen_samples, 0, integer=True)
+        _check("SearchSettings", "sweep_starts", self.sweep_starts, 0, integer=True)
         if not isinstance(self.diagnose, bool):
             raise ValueError(f"SearchSettings.diagnose must be true or false, got {self.diagnose!r}")
         if self.exact_samples != 0:

@@ -449,6 +449,7 @@ def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
 
     monkeypatch.setattr(direct, "screen_starts", fake_screen)
     monkeypatch.setattr(direct, "certified_best", lambda *a, **k: found(4.5, 3.0))
+    monkeypatch.setattr(direct, "pair_sweep", lambda ws, config, f, rng, kind: f)
     config = PlannerConfig()
     free = found(4.0, 4.0)  # the clearance costs nothing
     assert direct.rescreened(None, config, free, np.random.default_rng(0)) == (free, None)
@@ -460,6 +461,76 @@ def test_rescreen_only_where_the_clearance_costs_something(monkeypatch) -> None:
     assert best.target.value == 4.5 and best.kinematic == 3.0  # the better target, the least kinematic value
     off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
     assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, None)
+
+
+def test_pair_starts_are_clear_spread_and_of_the_given_pairs(case1_ws) -> None:  # noqa: ANN001
+    """The sweep's starts: only the given branch pairs, sampled-clear, best first, at most ``count``, each
+    more than a tenth of the box (largest variable) from the avoided pose and from one another."""
+    from taccs.planning.sampled_clearance import sampled_clear
+    from taccs.planning.screening import pair_starts, screen_starts
+
+    search = PlannerConfig().search
+    screened = screen_starts(case1_ws, ObjectiveSettings(), search, np.random.default_rng(0)).starts
+    pairs = list(dict.fromkeys(s.branch for s in screened))[:2]
+    avoid = screened[0].pose[None]
+    starts = pair_starts(case1_ws, ObjectiveSettings(), search, np.random.default_rng(1), pairs, avoid, 6)
+    assert 2 <= len(starts) <= 6
+    assert all(s.branch in pairs for s in starts)
+    values = [s.value for s in starts]
+    assert values == sorted(values)
+    assert sampled_clear(case1_ws, np.array([s.q for s in starts]), search.screen_samples).all()
+    span = case1_ws.problem.bounds[:, 1] - case1_ws.problem.bounds[:, 0]
+    poses = np.vstack([avoid, [s.pose for s in starts]])
+    gaps = (np.abs(poses[:, None] - poses[None]) / span).max(axis=2)
+    assert np.all(gaps[np.triu_indices(len(poses), 1)] > 0.1)
+
+
+def test_near_pairs_meet_at_the_elbow_singularity() -> None:
+    """At scene C's optimum arm 2's elbow is straight (J3 = 0), where its IK slots 2 and 6 meet: both pairs
+    count as the target's own, its own pair first."""
+    from taccs.case import load_case
+    from taccs.planning.direct import near_pairs
+    from taccs.planning.refine import branch_of
+
+    case = load_case("sceneC_under_shelf")
+    ws = _workspace(case)
+    entry = json.loads(BEST_KNOWN.read_text())["cases"]["sceneC_under_shelf"]["objectives"]["F"]
+    q = np.radians(entry["q_T_deg"])
+    pairs = near_pairs(ws, q)
+    assert pairs[0] == branch_of(ws, q)
+    assert {j for _, j in pairs} == {2, 6} and len({i for i, _ in pairs}) == 1
+
+
+def test_pair_sweep_leaves_a_basin_the_screens_starts_end_in() -> None:
+    """Scene C's 10.98 basin (seeds 6, 7, 13, 20-23 of 30 ended there): its pair's clear targets from across
+    the box lead to the piece of the feasible set that holds the optimum (10.59), which the screens'
+    lowest starts missed; the sweep returns a certified target there. Where the clearance costs nothing, or
+    with ``sweep_starts`` 0, it returns its input."""
+    from taccs.case import load_case
+    from taccs.planning.certification import certify_target
+    from taccs.planning.direct import Found, pair_sweep
+    from taccs.planning.refine import evaluate_target
+
+    case = load_case("sceneC_under_shelf")
+    ws, config = _workspace(case), case.planner_config
+    # Seed 6's plan before the sweep (F 10.980): arm-1 J4 94 deg, J5 -52 deg, arm-2 J1 0 (the optimum:
+    # 0, -15 deg, -88 deg).
+    q = np.array(
+        [0.44080666570589633, -0.06262024430716112, 1.9392376403572862, 1.6278227816734216,
+         -0.9680749901551746, -0.45852920976556955, 1.3864643644051223e-14, 0.6723319562450121,
+         -6.772089200524078e-08, -1.0362303488314712, -0.5876544896396423, -0.08669826252416699]
+    )  # fmt: skip
+    basin = evaluate_target(ws, q, config.objective)
+    found = Found(basin, certify_target(ws, q, basin.times, config.certification), 3.5)
+    assert found.certificate.ok
+    better = pair_sweep(ws, config, found, np.random.default_rng(0))
+    assert better.certificate.ok and better.target.value < 0.98 * basin.value
+    assert better.kinematic == found.kinematic
+    assert pair_sweep(
+        ws, config, found._replace(kinematic=basin.value), np.random.default_rng(0)
+    ) == found._replace(kinematic=basin.value)
+    off = config.replace(search=dataclasses.replace(config.search, sweep_starts=0))
+    assert pair_sweep(ws, off, found, np.random.default_rng(0)) is found
 
 
 def test_a_repair_asks_for_little_margin_first() -> None:

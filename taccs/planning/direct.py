@@ -18,10 +18,13 @@ six frame-2 variables and one of the 64 IK branch pairs. So:
 4. **Rescreen**: where the clearance costs something, steps 1-3 run once more from a fresh, wider screen
    (``SearchSettings.rescreen_samples`` poses) and the better target is returned. Obstacles leave the
    optimum in a thin part of the feasible set, and which basin the refinements end in depends on the starts.
+5. **Sweep** (:func:`pair_sweep`): if the clearance still costs something, clear targets of the certified
+   target's own branch pairs, spread over the box, are refined too (``SearchSettings.sweep_starts``): the
+   pair's other pieces of the feasible set are often reached only from starts well above its lowest ones.
 
 This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
 is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
-move to the box faces, and the hops' perturbations.
+move to the box faces, the hops' perturbations and the sweep's screen.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_params
 from taccs.kinematics.self_motion import self_motion_variants
@@ -56,12 +60,13 @@ from taccs.planning.screening import (
     Screen,
     Start,
     branch_table,
+    pair_starts,
     screen_starts,
 )
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["Found", "certified_best", "plan_direct", "rescreened"]
+__all__ = ["Found", "certified_best", "near_pairs", "pair_sweep", "plan_direct", "rescreened"]
 
 logger = logging.getLogger(__name__)
 
@@ -88,6 +93,12 @@ _HOP_CAP = 4
 _TIE_TOLERANCE = 0.01
 #: Path samples per segment at which the variants' clearance is compared (envelope DI).
 _TIE_SAMPLES = 17
+#: An IK branch slot whose solution at a target's frame-2 pose is within this of the target's joints (largest
+#: joint) counts as the target's own: two slots meet at a singularity (arm 2's elbow at J3 = 0) [rad].
+_NEAR_SLOT = 0.1
+#: Rounds of the sweep of the certified target's branch pairs at most (they go on while they improve: on
+#: scene C a first round may end on another piece above the optimum's, seed 17 at 11.03).
+_SWEEP_ROUNDS = 3
 
 
 class Found(NamedTuple):
@@ -332,7 +343,8 @@ def rescreened(
 ) -> tuple[Found, Screen | None]:
     """``found``, or the better of it and what :func:`certified_best` finds from a fresh, wider screen
     (``config.search.rescreen_samples`` poses) when the clearance costs something at ``found`` (it is above
-    the least kinematic optimum seen); returns that and the second screen (None when there was none).
+    the least kinematic optimum seen), then :func:`pair_sweep` of it; returns that and the second screen
+    (None when there was none).
 
     Obstacles leave the optimum in a thin part of the feasible set, which the first screen's starts often
     miss: scene C's plans fell into basins 4-42 % above it.
@@ -347,7 +359,80 @@ def rescreened(
     second = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
     if second is not None and second.target.value < found.target.value:
         found = second._replace(kinematic=min(found.kinematic, second.kinematic))
-    return found, again
+    return pair_sweep(ws, config, found, rng, kind=kind), again
+
+
+def near_pairs(ws: Workspace, q: NDArray[np.float64]) -> list[tuple[int, int]]:
+    """The IK branch pairs (arm-1 slot, arm-2 slot) whose solutions at target q's frame-2 pose are within
+    ``_NEAR_SLOT`` of q, per arm (q's own pair first): more than one where q is near a singularity of an arm,
+    where its branches meet (scene C's optimum has arm 2's elbow at J3 = 0, slots 2 and 6)."""
+    own = branch_of(ws, q)
+    table = branch_table(ws, frame2_params(ws.robot.fk(q)[0])[None])
+    slots = []
+    for k, (sol, ok, arm) in enumerate(((table.q1, table.ok1, ARM1), (table.q2, table.ok2, ARM2))):
+        gap = np.where(ok[0], np.abs(np.where(ok[0][:, None], sol[0], np.inf) - q[arm]).max(axis=1), np.inf)
+        near = [int(i) for i in np.flatnonzero(gap <= _NEAR_SLOT) if i != own[k]]
+        slots.append([own[k], *near])
+    return list(itertools.product(*slots))
+
+
+def pair_sweep(
+    ws: Workspace, config: PlannerConfig, found: Found, rng: np.random.Generator, *, kind: str = "eq8"
+) -> Found:
+    """``found``, or a better certified target refined from clear targets of its own IK branch pairs
+    (:func:`near_pairs`) spread over the box (:func:`taccs.planning.screening.pair_starts`,
+    ``SearchSettings.sweep_starts`` of them per round), polished by :func:`_hop` when one was better. Rounds
+    (each from a fresh screen, about the new target's pairs) go on while they improve, ``_SWEEP_ROUNDS`` at
+    most.
+
+    Where obstacles decide the optimum, the constrained optima of one branch pair lie on separate pieces of
+    the feasible set (scene C: 10.97 and the optimum 10.59 are separated by poses colliding 0.14 m deep), and
+    the refinement ends on the piece its start lies on. The screens' starts are the lowest clear targets of
+    each pair, which can all lie on the wrong pieces; the pair the certified target has found is worth
+    starts from everywhere in the box.
+    """
+    search = config.search
+    if not search.sweep_starts or found.target.value <= found.kinematic + 1e-9 * abs(found.kinematic):
+        return found
+    best, cert = found.target, found.certificate
+    # Poses already started from, which a later round's starts keep away from (the certified ones too).
+    tried = frame2_params(ws.robot.fk(best.q)[0])[None]
+    for _ in range(_SWEEP_ROUNDS):
+        pairs = near_pairs(ws, best.q)
+        starts = pair_starts(ws, config.objective, search, rng, pairs, tried, search.sweep_starts, kind=kind)
+        tried = np.vstack([tried, *(s.pose[None] for s in starts)])
+        round_best, round_cert = _sweep_round(ws, config, starts, best, cert, kind)
+        if round_best is best:
+            break
+        best, cert = round_best, round_cert
+        tried = np.vstack([tried, frame2_params(ws.robot.fk(best.q)[0])[None]])
+        if search.hops:
+            best, cert = _hop(ws, config, best, cert, kind, rng)
+    return found._replace(target=best, certificate=cert)
+
+
+def _sweep_round(
+    ws: Workspace,
+    config: PlannerConfig,
+    starts: list[Start],
+    best: Refined,
+    cert: MotionCertificate,
+    kind: str,
+) -> tuple[Refined, MotionCertificate]:
+    """The best certified target refined with the clearance from ``starts`` if it is below ``best``, else
+    ``best`` itself (the same object) and ``cert``."""
+    for start in starts:
+        free = refine_target(ws, start.q, config.objective, config.refine, kind=kind, clearance=False)
+        r = refine_target(
+            ws, start.q, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
+        )
+        if not (r.ok and r.value < best.value - 1e-12):
+            continue
+        c, r = _certify_or_repair(ws, config, r, kind)
+        if c.ok and r.value < best.value:
+            logger.debug("sweep (branch %s): %.6f -> %.6f", start.branch, best.value, r.value)
+            best, cert = r, c
+    return best, cert
 
 
 def plan_direct(

@@ -37,6 +37,7 @@ __all__ = [
     "Start",
     "best_clear_combos",
     "branch_table",
+    "pair_starts",
     "combo_values",
     "sample_poses",
     "screen_starts",
@@ -352,6 +353,56 @@ def _starts_of(
     ]
     starts.sort(key=lambda s: s.value)
     return starts
+
+
+def pair_starts(
+    ws: Workspace,
+    objective: ObjectiveSettings,
+    search: SearchSettings,
+    rng: np.random.Generator,
+    pairs: list[tuple[int, int]],
+    avoid: NDArray[np.float64],
+    count: int,
+    *,
+    kind: str = "eq8",
+) -> list[Start]:
+    """Up to ``count`` sampled-clear targets of the branch pairs ``pairs`` from a fresh screen of
+    ``search.rescreen_samples`` poses (``search.samples`` if that is 0), best first, each more than a tenth
+    of the box from the poses ``avoid`` (k, 6) and from one another.
+
+    Unlike :func:`screen_starts`, which keeps the lowest few clear targets of each pair, this spreads the
+    starts of a few pairs over the whole box: where obstacles decide the optimum its basin is often reached
+    only from clear targets well above the lowest ones (scene C: 8.4-8.7 against 6.1 for the lowest).
+    """
+    n = search.rescreen_samples or search.samples
+    table = branch_table(ws, sample_poses(ws.problem.bounds, n, rng, faces=_FACE_SAMPLES))
+    values = combo_values(ws, table, objective, kind)
+    cols = np.array([i * N_ARM_BRANCHES + j for i, j in pairs], dtype=np.intp)
+    sub = values.reshape(n, -1)[:, cols]
+    rows, k = np.nonzero(np.isfinite(sub))
+    order = np.argsort(sub[rows, k], kind="stable")
+    rows, k = rows[order], k[order]
+    i, j = cols[k] // N_ARM_BRANCHES, cols[k] % N_ARM_BRANCHES
+    clear = sampled_clear(ws, table.targets(rows, i, j), search.screen_samples)
+    span = np.maximum(ws.problem.bounds[:, 1] - ws.problem.bounds[:, 0], 1e-12)
+    taken = np.asarray(avoid, dtype=float).reshape(-1, 6)
+    picks: list[int] = []
+    for m in np.flatnonzero(clear):
+        if len(picks) >= count:
+            break
+        pose = table.poses[rows[m]][None]
+        if _away(pose, taken, span)[0]:
+            picks.append(int(m))
+            taken = np.vstack([taken, pose])
+    return [
+        Start(
+            q=table.targets(rows[m : m + 1], i[m : m + 1], j[m : m + 1])[0],
+            value=float(sub[rows[m], k[m]]),
+            branch=(int(i[m]), int(j[m])),
+            pose=table.poses[rows[m]].copy(),
+        )
+        for m in picks
+    ]
 
 
 def _away(poses: NDArray[np.float64], others: NDArray[np.float64], span: NDArray[np.float64]) -> NDArray:
