@@ -164,6 +164,10 @@ class SearchSettings:
             from the best so far by more than ``agree`` (a fraction of it): two rounds that end in different
             basins say that the basins' attraction is a matter of the starts.
         agree: see ``rescreens`` (0.001: 0.1 %).
+        sweep_starts: after the rescreens, where the clearance still costs something, up to this many
+            sampled-clear targets of the certified target's IK branch pairs (with the pairs that meet it
+            near a singularity), spread over a fresh screen's box, are refined with the clearance
+            constraints, in rounds while they improve (:func:`taccs.planning.direct.pair_sweep`); 0: none.
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).
@@ -183,6 +187,7 @@ class SearchSettings:
     rescreen_samples: int = 16384
     rescreens: int = 3
     agree: float = 0.001
+    sweep_starts: int = 8
     diagnose: bool = True
 
     def __post_init__(self) -> None:
@@ -202,6 +207,7 @@ class SearchSettings:
         _check("SearchSettings", "rescreen_samples", self.rescreen_samples, 0, integer=True)
         _check("SearchSettings", "rescreens", self.rescreens, 1, integer=True)
         _check("SearchSettings", "agree", self.agree, 0.0)
+        _check("SearchSettings", "sweep_starts", self.sweep_starts, 0, integer=True)
         if not isinstance(self.diagnose, bool):
             raise ValueError(f"SearchSettings.diagnose must be true or false, got {self.diagnose!r}")
         if self.exact_samples != 0:

@@ -17,17 +17,22 @@ six frame-2 variables and one of the 64 IK branch pairs. So:
 4. **Rescreen**: where the clearance costs something, steps 1-3 run once more from a fresh, wider screen
    (``SearchSettings.rescreen_samples`` poses) and the better target is kept. Obstacles leave the
    optimum in a thin part of the feasible set, and which basin the refinements end in depends on the starts.
-   The hops then start from it (:func:`search_targets`: the same search serves the three methods).
+5. **Sweep** (:func:`pair_sweep`): if the clearance still costs something, clear targets of the certified
+   target's own branch pairs, spread over the box, are refined too (``SearchSettings.sweep_starts``): the
+   pair's other pieces of the feasible set are often reached only from starts well above its lowest ones.
+6. **Hops** from the best target found (:func:`hopped`). Steps 4-6 are :func:`search_targets`, the search of
+   all three methods' refinements.
 
 This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
 is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
-move to the box faces, and the hops' perturbations.
+move to the box faces, the hops' perturbations and the sweep's screen.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import heapq
+import itertools
 import logging
 from collections.abc import Callable
 from typing import NamedTuple
@@ -35,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.kinematics.pose import frame2_params
 from taccs.kinematics.self_motion import self_motion_variants
@@ -55,19 +61,32 @@ from taccs.planning.screening import (
     Screen,
     Start,
     branch_table,
+    pair_starts,
     screen_starts,
 )
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["Found", "certified_best", "hopped", "plan_direct", "rescreened", "search_targets"]
+__all__ = [
+    "Found",
+    "certified_best",
+    "hopped",
+    "near_pairs",
+    "pair_sweep",
+    "plan_direct",
+    "rescreened",
+    "search_targets",
+]
 
 logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, float], None]
 
-#: Refinements of one start after a failed certificate (each imposes the failing sample).
-_RECERTIFY_ROUNDS = 3
+#: Refinements of one target after a failed certificate (each imposes the failing sample), with the clearance
+#: margin scaled by these factors in turn. Where the clearance decides the optimum every millimetre asked
+#: costs: on scene C a target refined to 10.547 (failing by 0.4 mm between samples) was repaired to 10.598
+#: with a quarter of the margin and to 10.72-10.77 with twice it.
+_REPAIR_MARGINS = (0.25, 0.5, 1.0, 2.0)
 #: A kinematic optimum colliding by at most this much beyond the threshold is also pushed out of the
 #: collision directly [m] (deeper ones take many trust-region steps, each with the rows of every overlapping
 #: pair: one from 0.29 m beyond took 20 s and never got clear).
@@ -84,6 +103,12 @@ _HOP_CAP = 4
 _TIE_TOLERANCE = 0.01
 #: Path samples per segment at which the variants' clearance is compared (envelope DI).
 _TIE_SAMPLES = 17
+#: An IK branch slot whose solution at a target's frame-2 pose is within this of the target's joints (largest
+#: joint) counts as the target's own: two slots meet at a singularity (arm 2's elbow at J3 = 0) [rad].
+_NEAR_SLOT = 0.1
+#: Rounds of the sweep of the certified target's branch pairs at most (they go on while they improve: on
+#: scene C a first round may end on another piece above the optimum's, seed 17 at 11.03).
+_SWEEP_ROUNDS = 3
 
 
 class Found(NamedTuple):
@@ -286,7 +311,7 @@ def _certify_or_repair(
 ) -> tuple:
     cert = certify_target(ws, r.q, r.times, config.certification)
     rows: set[tuple[int, float, int]] = set()
-    for _ in range(_RECERTIFY_ROUNDS if repair else 0):
+    for factor in _REPAIR_MARGINS if repair else ():
         if cert.ok or cert.constraint != "clearance":
             break
         logger.debug("%.6f not certified (%s): repaired", r.value, cert.reason)
@@ -298,7 +323,7 @@ def _certify_or_repair(
             config.objective,
             config.refine,
             kind=kind,
-            margin=2 * config.search.margin,
+            margin=factor * config.search.margin,
             extra_rows=rows,
         )
         if not r2.ok:
@@ -375,8 +400,8 @@ def search_targets(
     stage: str = "refine",
 ) -> tuple[Found | None, list[Screen]]:
     """The search of every method's refinement: :func:`certified_best` from the starts, then
-    :func:`rescreened`, then :func:`hopped` from the best of the rounds; returns the target found (None if
-    nothing was certified) and the further screens searched.
+    :func:`rescreened`, :func:`pair_sweep` and :func:`hopped` from the best so far; returns the target
+    found (None if nothing was certified) and the further screens searched.
 
     The hops come once, at the end: from the first round's target they cost as much and were often
     overtaken by the second round (case 1's bi-layer spent 0.8-2 s on them).
@@ -385,7 +410,80 @@ def search_targets(
     if found is None:
         return None, []
     found, screens = rescreened(ws, config, found, rng, kind=kind, progress=progress)
+    found = pair_sweep(ws, config, found, rng, kind=kind)
     return hopped(ws, config, found, rng, kind=kind), screens
+
+
+def near_pairs(ws: Workspace, q: NDArray[np.float64]) -> list[tuple[int, int]]:
+    """The IK branch pairs (arm-1 slot, arm-2 slot) whose solutions at target q's frame-2 pose are within
+    ``_NEAR_SLOT`` of q, per arm (q's own pair first): more than one where q is near a singularity of an arm,
+    where its branches meet (scene C's optimum has arm 2's elbow at J3 = 0, slots 2 and 6)."""
+    own = branch_of(ws, q)
+    table = branch_table(ws, frame2_params(ws.robot.fk(q)[0])[None])
+    slots = []
+    for k, (sol, ok, arm) in enumerate(((table.q1, table.ok1, ARM1), (table.q2, table.ok2, ARM2))):
+        gap = np.where(ok[0], np.abs(np.where(ok[0][:, None], sol[0], np.inf) - q[arm]).max(axis=1), np.inf)
+        near = [int(i) for i in np.flatnonzero(gap <= _NEAR_SLOT) if i != own[k]]
+        slots.append([own[k], *near])
+    return list(itertools.product(*slots))
+
+
+def pair_sweep(
+    ws: Workspace, config: PlannerConfig, found: Found, rng: np.random.Generator, *, kind: str = "eq8"
+) -> Found:
+    """``found``, or a better certified target refined from clear targets of its own IK branch pairs
+    (:func:`near_pairs`) spread over the box (:func:`taccs.planning.screening.pair_starts`,
+    ``SearchSettings.sweep_starts`` of them per round). Rounds (each from a fresh screen, about the new
+    target's pairs) go on while they improve, ``_SWEEP_ROUNDS`` at most.
+
+    Where obstacles decide the optimum, the constrained optima of one branch pair lie on separate pieces of
+    the feasible set (scene C: 10.97 and the optimum 10.59 are separated by poses colliding 0.14 m deep), and
+    the refinement ends on the piece its start lies on. The screens' starts are the lowest clear targets of
+    each pair, which can all lie on the wrong pieces; the pair the certified target has found is worth
+    starts from everywhere in the box.
+    """
+    search = config.search
+    if not search.sweep_starts or not _clearance_costs(found):
+        return found
+    best, cert = found.target, found.certificate
+    # Poses already started from, which a later round's starts keep away from (the certified ones too).
+    tried = frame2_params(ws.robot.fk(best.q)[0])[None]
+    for _ in range(_SWEEP_ROUNDS):
+        pairs = near_pairs(ws, best.q)
+        starts = pair_starts(ws, config.objective, search, rng, pairs, tried, search.sweep_starts, kind=kind)
+        tried = np.vstack([tried, *(s.pose[None] for s in starts)])
+        round_best, round_cert = _sweep_round(ws, config, starts, best, cert, kind)
+        if round_best is best:
+            break
+        best, cert = round_best, round_cert
+        tried = np.vstack([tried, frame2_params(ws.robot.fk(best.q)[0])[None]])
+    return found._replace(
+        target=best, certificate=cert, constrained=found.constrained or best is not found.target
+    )
+
+
+def _sweep_round(
+    ws: Workspace,
+    config: PlannerConfig,
+    starts: list[Start],
+    best: Refined,
+    cert: MotionCertificate,
+    kind: str,
+) -> tuple[Refined, MotionCertificate]:
+    """The best certified target refined with the clearance from ``starts`` if it is below ``best``, else
+    ``best`` itself (the same object) and ``cert``."""
+    for start in starts:
+        free = refine_target(ws, start.q, config.objective, config.refine, kind=kind, clearance=False)
+        r = refine_target(
+            ws, start.q, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
+        )
+        if not (r.ok and r.value < best.value - 1e-12):
+            continue
+        c, r = _certify_or_repair(ws, config, r, kind)
+        if c.ok and r.value < best.value:
+            logger.debug("sweep (branch %s): %.6f -> %.6f", start.branch, best.value, r.value)
+            best, cert = r, c
+    return best, cert
 
 
 def plan_direct(
