@@ -36,7 +36,17 @@ def problem() -> JointSpaceProblem:
     return prob
 
 
-def _numeric(fun, x: np.ndarray) -> np.ndarray:  # noqa: ANN001
+def _numeric(fun, x: np.ndarray, side: int = 0) -> np.ndarray:  # noqa: ANN001
+    """Central differences (side 0), or one-sided ones (1 forward, -1 backward) with a tenth of the step."""
+    if side:
+        f0 = fun(x)
+        cols = []
+        for i in range(x.size):
+            e = np.zeros_like(x)
+            e[i] = 0.1 * STEP * side
+            diff = fun(x + e) - f0
+            cols.append(((diff + np.pi) % (2 * np.pi) - np.pi) / e[i])
+        return np.stack(cols, axis=1)
     cols = []
     for i in range(x.size):
         e = np.zeros_like(x)
@@ -75,7 +85,13 @@ def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProble
     problem._cache_x = None
     np.testing.assert_allclose(problem.eq_jac(x), _numeric(eq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
     problem._cache_x = None
-    np.testing.assert_allclose(problem.ineq_jac(x), _numeric(ineq, x), rtol=JAC_RTOL, atol=JAC_ATOL)
+    analytic = problem.ineq_jac(x)
+    # A clearance row is only piecewise smooth: where the closest features of a pair switch within the step
+    # (an edge passing a corner), the analytic derivative is one of the one-sided ones.
+    central, forward, backward = (_numeric(ineq, x, side) for side in (0, 1, -1))
+    close = [np.isclose(analytic, fd, rtol=JAC_RTOL, atol=JAC_ATOL) for fd in (central, forward, backward)]
+    bad = ~np.logical_or.reduce(close)
+    assert not bad.any(), (np.argwhere(bad), analytic[bad], central[bad])
 
 
 def test_rows_ask_for_the_margin_or_what_the_start_keeps_but_at_least_half_of_it(

@@ -113,9 +113,11 @@ def _close_rows(
     n_samples: int,
     reach: float,
     also: frozenset[tuple[int, float]] = frozenset(),
+    slack: float = 0.0,
 ) -> tuple[set[tuple[int, float, int]], float]:
     """(segment, sigma, pair) rows whose exact distance is below DI_thred + reach, and the least distance, at
-    ``n_samples`` even samples per segment and the (segment, sigma) samples ``also``."""
+    ``n_samples`` even samples per segment and the (segment, sigma) samples ``also``, and at the close pairs'
+    minima between them (counted ``slack`` [m] higher)."""
     qs = ws.problem.q_start
     sigma = np.linspace(0.0, 1.0, n_samples)
     rows: set[tuple[int, float, int]] = set()
@@ -143,8 +145,8 @@ def _close_rows(
         for i, c in zip(*np.nonzero(minimum), strict=True):
             rows.add((seg, float(sig[i]), int(c)))
         # The true minimum of a pair lies between samples, and near an obstacle's edge it dips steeply (on
-        # scene A 2.5 mm below the samples, within 1/64 of sigma): locate it (:func:`_pair_minima`), count
-        # its distance in ``least`` (else a step is accepted whose motion dips below the level between
+        # scene A 6 mm below the samples, within 1/64 of sigma): locate it (:func:`_pair_minima`), count
+        # its distance in ``least`` (else a step is accepted whose motion dips below the threshold between
         # samples, and the certificate refuses it) and impose a row there.
         i_min, c_min = np.nonzero(minimum)
         inner = (i_min > 0) & (i_min < len(sig) - 1)
@@ -153,7 +155,7 @@ def _close_rows(
         i_min, c_min = i_min[inner], c_min[inner]
         if i_min.size:
             sig_star, d_star = _pair_minima(ws, seg, q, sig, d, i_min, c_min)
-            least = min(least, float(d_star.min()))
+            least = min(least, float(d_star.min()) + slack)
             for t, c in zip(sig_star.tolist(), c_min.tolist(), strict=True):
                 rows.add((seg, round(t, 6), int(c)))
     return rows, least
@@ -302,7 +304,12 @@ def refine_target(
     # The extra rows' samples count for the clearance of every step (else a start that is clear at the even
     # samples but not there would be "clear" already, and a repair would never move).
     also = frozenset((seg, sigma) for seg, sigma, _ in extra_rows or ())
-    rows, least = _close_rows(ws, q0, fine, settings.activation, also)
+    # The minima between the samples need only keep the threshold (the certificate's bound): asking half the
+    # margin there too stalled the refinement where a pair's distance has a kink (each step along the
+    # boundary moves the kink's minimum to where no row yet holds it, a little below the rows), 2-3 mm
+    # (0.8 % of F) above scene C's optimum.
+    slack = 0.5 * margin
+    rows, least = _close_rows(ws, q0, fine, settings.activation, also, slack)
     rows |= extra_rows or set()
     if hint is not None:
         rows |= _close_rows(ws, hint, fine, settings.activation)[0]
@@ -317,7 +324,7 @@ def refine_target(
         if q_new is None:
             radius *= 0.5
             continue
-        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation, also)
+        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation, also, slack)
         rows |= new_rows
         new_value = evaluate_target(ws, q_new, objective, kind).value
         feasible_step = new_least >= level and new_value <= value + 1e-12
