@@ -364,8 +364,8 @@ def test_via_above_refuses_bad_values(bad) -> None:
 
 def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, monkeypatch) -> None:
     # The straight motion is planned by the default method with the search's settings but one screen round,
-    # no rescreen, no diagnosis of a failed screen, and ViaPointSettings.straight_hops perturbation restarts
-    # (hops cost 6-13 s per deck seed for < 0.05 % of F).
+    # no rescreen or pair sweep, no diagnosis of a failed screen, and ViaPointSettings.straight_hops
+    # perturbation restarts (hops cost 6-13 s per deck seed for < 0.05 % of F).
     from taccs.planning import direct
     from taccs.planning.viapoints import planner
 
@@ -383,13 +383,14 @@ def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, 
     assert [s.hops for s in seen] == [0, 3]
     assert all(s.max_samples == s.samples == search.samples for s in seen)
     # Nothing else of the search's settings is changed.
-    assert all(s.rescreen_samples == 0 and s.diagnose is False for s in seen)
+    assert all(s.rescreen_samples == 0 and s.sweep_starts == 0 and s.diagnose is False for s in seen)
     restored = [
         dataclasses.replace(
             s,
             hops=search.hops,
             max_samples=search.max_samples,
             rescreen_samples=search.rescreen_samples,
+            sweep_starts=search.sweep_starts,
             diagnose=search.diagnose,
         )
         for s in seen

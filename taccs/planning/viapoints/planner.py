@@ -86,12 +86,13 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
     """
     from taccs.planning.direct import plan_direct
 
-    # No rescreen (another 16,384 poses where the clearance costs something) and no doubling: a straight
-    # motion whose clearance is costly is where the via-points are searched as well.
+    # No rescreen (another 16,384 poses where the clearance costs something), no pair sweep and no
+    # doubling: a straight motion whose clearance is costly is where the via-points are searched as well.
     search = dataclasses.replace(
         config.search,
         max_samples=config.search.samples,
         rescreen_samples=0,
+        sweep_starts=0,
         hops=config.viapoints.straight_hops,
         diagnose=False,
     )
