@@ -292,18 +292,27 @@ def _hop(
             < p.clearance_threshold - _PUSH_DEPTH
         ):
             continue
-        free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
-        r = refine_target(
-            ws, q0, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
-        )
-        if not (r.ok and r.value < best.value - 1e-12):
-            continue
-        c, r = _certify_or_repair(ws, config, r, kind)
-        if c.ok and r.value < best.value:
-            logger.debug("hop %d: %.6f -> %.6f", hop, best.value, r.value)
-            best, cert = r, c
+        lower = _certified_below(ws, config, q0, best.value, kind)
+        if lower is not None:
+            logger.debug("hop %d: %.6f -> %.6f", hop, best.value, lower[0].value)
+            best, cert = lower
             misses = 0
     return best, cert
+
+
+def _certified_below(
+    ws: Workspace, config: PlannerConfig, q0: NDArray[np.float64], value: float, kind: str
+) -> tuple[Refined, MotionCertificate] | None:
+    """The refinement from target q0 (kinematic first, its optimum the hint of the constrained one) and its
+    certificate, if it is certified below ``value``; else None (a hop's or a sweep start's step)."""
+    free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
+    r = refine_target(
+        ws, q0, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
+    )
+    if not (r.ok and r.value < value - 1e-12):
+        return None
+    c, r = _certify_or_repair(ws, config, r, kind)
+    return (r, c) if c.ok and r.value < value else None
 
 
 def _certify_or_repair(
@@ -473,16 +482,10 @@ def _sweep_round(
     """The best certified target refined with the clearance from ``starts`` if it is below ``best``, else
     ``best`` itself (the same object) and ``cert``."""
     for start in starts:
-        free = refine_target(ws, start.q, config.objective, config.refine, kind=kind, clearance=False)
-        r = refine_target(
-            ws, start.q, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
-        )
-        if not (r.ok and r.value < best.value - 1e-12):
-            continue
-        c, r = _certify_or_repair(ws, config, r, kind)
-        if c.ok and r.value < best.value:
-            logger.debug("sweep (branch %s): %.6f -> %.6f", start.branch, best.value, r.value)
-            best, cert = r, c
+        lower = _certified_below(ws, config, start.q, best.value, kind)
+        if lower is not None:
+            logger.debug("sweep (branch %s): %.6f -> %.6f", start.branch, best.value, lower[0].value)
+            best, cert = lower
     return best, cert
 
 
