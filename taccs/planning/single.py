@@ -19,8 +19,8 @@ whole motion. With ``PlannerConfig.polish`` (a deviation from
 Algorithm A1, on by default) the swarm's personal bests and the screen's starts
 (:func:`taccs.planning.screening.screen_starts`) are refined in joint space, and the best certified result is
 returned if it beats the PSO's (:func:`taccs.planning.direct.search_targets`, the default method's search:
-where the clearance costs something, a second, wider screen and hops): a swarm of 10 particles often ends in
-the basin of another IK branch pair than the optimum's.
+where the clearance costs something, wider screens, the pair sweep and hops): a swarm of 10 particles often
+ends in the basin of another IK branch pair than the optimum's.
 """
 
 from __future__ import annotations

@@ -81,8 +81,8 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
 
     Its budget is bounded (``ViaPointSettings``): one screen round (a scene whose first round finds no clear
     straight motion is the via-points' case; the doublings up to 65,536 poses took minutes on the blocked
-    scenes), no rescreen, ``straight_hops`` perturbation restarts, and no diagnosis of a failed screen
-    (its message is discarded here).
+    scenes), no rescreen or pair sweep, ``straight_hops`` perturbation restarts, and no diagnosis of a failed
+    screen (its message is discarded here).
     """
     from taccs.planning.direct import plan_direct
 
