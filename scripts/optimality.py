@@ -12,6 +12,7 @@ Example::
 
     OPENBLAS_NUM_THREADS=1 python scripts/optimality.py --seeds 30 --out out/optimality
     python scripts/optimality.py --cases case1 --methods direct --seeds 5
+    python scripts/optimality.py --seeds 15 --first-seed 15 --out out/b   # seeds 15-29, beside 0-14
     python scripts/optimality.py --runs out/a/runs.csv out/b/runs.csv --out out/ab   # summarise, plan nothing
 """
 
@@ -62,7 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--cases", nargs="+", default=_DEFAULT_CASES, help="case files or shipped names")
     parser.add_argument("--methods", nargs="+", default=["direct", "single", "bilayer"])
-    parser.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 per case and method")
+    parser.add_argument("--seeds", type=int, default=10, help="N seeds per case and method")
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="the seeds are first .. first + N - 1 (to split a campaign)"
+    )
     parser.add_argument("--best-known", type=Path, default=_REPO / "docs" / "results" / "best_known.json")
     parser.add_argument("--out", type=Path, default=Path("out/optimality"))
     parser.add_argument(
@@ -109,7 +113,7 @@ def _run(args: argparse.Namespace) -> list[dict[str, Any]]:
         case = taccs.load_case(spec)
         plan(case, seed=10_000)  # warm-up: imports and compiled kernels do not count
         for method in args.methods:
-            for seed in range(args.seeds):
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
                 t0 = time.perf_counter()
                 try:
                     p = plan(case, method=method, seed=seed)

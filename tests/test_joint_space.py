@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from taccs.case import load_case
-from taccs.planning.joint_space import JointSpaceProblem, segment_configs
+from taccs.planning.joint_space import ACCEPT_MINIMA, ACCEPT_SAMPLES, JointSpaceProblem, segment_configs
 from taccs.planning.workspace import Workspace
 
 #: Central differences with this step [rad or s] (Coal's distances carry up to ~1e-8 m of GJK noise, which
@@ -94,28 +94,37 @@ def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProble
     assert not bad.any(), (np.argwhere(bad), analytic[bad], central[bad])
 
 
-def test_rows_ask_for_the_margin_or_what_the_start_keeps_but_at_least_half_of_it(
+def test_rows_ask_for_the_margin_or_a_little_less_than_the_start_keeps_but_what_is_accepted(
     problem: JointSpaceProblem,
 ) -> None:
-    """A row that the start keeps between the accepted level (DI_thred + half the margin) and the margin
-    asks for its own distance; one beyond the margin for the margin; one below the accepted level for that
-    level (so a colliding start is still pushed out)."""
+    """A row that the start keeps within the margin asks for a quarter margin less than it keeps, but never
+    for less than the refinement accepts (DI_thred + ACCEPT_SAMPLES margins; a row at a located minimum
+    everything (ACCEPT_SAMPLES - ACCEPT_MINIMA) margins less); one beyond the margin for the margin; one below
+    the accepted level for that level (so a colliding start is still pushed out)."""
     p = problem.ws.problem
     rng = np.random.default_rng(3)
     q = rng.uniform(np.maximum(p.joint_lower, -2.5), np.minimum(p.joint_upper, 2.5))
     d = problem.ws.pairs.all_distances(segment_configs(p.q_start, q, 1, np.array([0.5])))[0]
     c = int(next(c for c in np.argsort(d) if np.isfinite(d[c]) and d[c] > 1e-2))
+    row = (1, 0.5, c)
     margin = 0.004
-    # Threshold placed so that the row's distance lies in each of the three ranges in turn.
-    for offset, expected in ((0.75, "own"), (0.25, "accepted"), (1.5, "level")):
+    lower = ACCEPT_SAMPLES - ACCEPT_MINIMA
+    # (row's distance above DI_thred [margins], at a minimum, what it asks for above DI_thred [margins]).
+    for above, at_minimum, asks in (
+        (0.9, False, 0.65),  # a quarter margin less than it keeps
+        (0.6, False, ACCEPT_SAMPLES),  # not below the accepted level
+        (0.2, False, ACCEPT_SAMPLES),  # a collision: pushed out to it
+        (1.5, False, 1.0),  # beyond the margin: the margin
+        (0.5, True, 0.25),
+        (0.2, True, ACCEPT_MINIMA),
+        (1.5, True, 1.0 - lower),
+    ):
+        threshold = d[c] - above * margin
         prob = JointSpaceProblem(problem.ws, problem.obj, "eq8", margin=margin)
-        threshold = d[c] - offset * margin
-        prob.level, prob.accepted = threshold + margin, threshold + 0.5 * margin
-        prob.set_rows([(1, 0.5, c)], q)
-        want = {"own": d[c], "accepted": prob.accepted, "level": prob.level}[expected]
-        assert prob.row_levels[0] == pytest.approx(want, abs=1e-9), (offset, expected)
-        # The inequality's value at the start: 0 for the row it keeps, > 0 beyond the margin, < 0 below.
+        prob.level, prob.accepted = threshold + margin, threshold + ACCEPT_SAMPLES * margin
+        prob.accepted_minima = threshold + ACCEPT_MINIMA * margin
+        prob.set_rows([row], q, frozenset({row}) if at_minimum else frozenset())
+        assert prob.row_levels[0] == pytest.approx(threshold + asks * margin, abs=1e-9), (above, at_minimum)
+        # The inequality's value at the start: > 0 where the row may come closer, < 0 where it is pushed.
         value = prob._clearance(q)[0][0]
-        assert {"own": value == pytest.approx(0.0, abs=1e-9), "accepted": value < 0, "level": value > 0}[
-            expected
-        ]
+        assert (value > 0) == (asks < above), (above, at_minimum, value)

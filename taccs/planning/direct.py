@@ -46,6 +46,7 @@ from taccs.kinematics.pose import frame2_params
 from taccs.kinematics.self_motion import self_motion_variants
 from taccs.planning.certification import MotionCertificate, certify_target
 from taccs.planning.finalize import Solution
+from taccs.planning.joint_space import ACCEPT_SAMPLES
 from taccs.planning.refine import (
     Refined,
     branch_of,
@@ -144,7 +145,7 @@ def certified_best(
         The target, its certificate and the least kinematic optimum, or None when nothing was certified.
     """
     obj, margin = config.objective, config.search.margin
-    level = ws.problem.clearance_threshold + 0.5 * margin
+    level = ws.problem.clearance_threshold + ACCEPT_SAMPLES * margin
     queue: list[tuple[float, int, str, Refined, int]] = []  # (value, order, what, target, start index)
     free: list[Refined] = []
     for k, start in enumerate(starts):

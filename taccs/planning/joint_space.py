@@ -6,9 +6,9 @@ linear and smooth. Equalities: frame 3 at the task pose (position and log3 rotat
 slacks, the closed forms of Eq. 9 (``t_i >= 15 s / (8 v)``, ``t_i^2 >= 10 s / (sqrt 3 a)``),
 ``t1 + t2 <= T_max``, the frame-2 box and orientation bounds, and the clearance rows: Coal's exact distance
 of a (segment, sigma, pair) ``>= DI_thred + margin`` with its joint-space gradient
-(:class:`~taccs.collision.pair_gradients.PairDistances`); a row that the solve's start already keeps between
-half the margin (what the refinement accepts) and the margin asks only not to get closer, one below half the
-margin for half the margin (:meth:`JointSpaceProblem.set_rows`).
+(:class:`~taccs.collision.pair_gradients.PairDistances`); a row that the solve's start keeps within the
+margin asks for a little less than it keeps, never for less than what the refinement accepts
+(:meth:`JointSpaceProblem.set_rows`).
 The driver is :mod:`taccs.planning.refine`.
 """
 
@@ -27,8 +27,24 @@ from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, RefineSettings
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, EFFORT_FACTOR, VELOCITY_PEAK_FACTOR
 
-__all__ = ["JointSpaceProblem", "full_angle_range", "project_arm2", "segment_configs", "solve"]
+__all__ = [
+    "ACCEPT_MINIMA",
+    "ACCEPT_SAMPLES",
+    "JointSpaceProblem",
+    "full_angle_range",
+    "project_arm2",
+    "segment_configs",
+    "solve",
+]
 
+#: What the refinement accepts (:func:`taccs.planning.refine.refine_target`), in fractions of its margin
+#: above DI_thred: at the fine samples, and at a pair's minimum located between them. The samples keep room
+#: for the dips between the rows of the next solve; a minimum is where the distance is least, and needs only
+#: the little room the certificate's bisection needs to prove it.
+ACCEPT_SAMPLES = 0.5
+ACCEPT_MINIMA = 0.1
+#: How much closer than at the solve's start a row may come in one solve [fraction of the margin].
+_ROW_GIVE = 0.25
 #: The frame-2 box is imposed this far inside its faces, so round-off never leaves it [m].
 _BOX_MARGIN = 1e-9
 _N_VAR = N_JOINTS + 2 + N_JOINTS
@@ -81,9 +97,11 @@ class JointSpaceProblem:
         self.angle_rows = np.flatnonzero(~full_angle_range(p.bounds[3:]))
         self.angle_lo = p.bounds[3:, 0] + _BOX_MARGIN
         self.angle_hi = p.bounds[3:, 1] - _BOX_MARGIN
+        self.margin = margin
         self.level = p.clearance_threshold + margin
-        # What the refinement accepts at its samples (taccs.planning.refine.refine_target): half the margin.
-        self.accepted = p.clearance_threshold + 0.5 * margin
+        # What the refinement accepts at its samples and at the minima between them.
+        self.accepted = p.clearance_threshold + ACCEPT_SAMPLES * margin
+        self.accepted_minima = p.clearance_threshold + ACCEPT_MINIMA * margin
         self.rows: list[tuple[int, float, int]] = []  # (segment, sigma, pair index) of each clearance row
         self.row_levels = np.zeros(0)  # the distance each row asks for [m]
         self._linear = self._linear_rows()
@@ -186,22 +204,33 @@ class JointSpaceProblem:
         self._cache = (eq, J_eq, np.concatenate([box, clear]), np.vstack([J_box, J_clear]))
         return self._cache
 
-    def set_rows(self, rows: list[tuple[int, float, int]], q: NDArray[np.float64]) -> None:
-        """Impose the clearance rows (segment, sigma, pair index) on solves that start from target q (12,).
+    def set_rows(
+        self,
+        rows: list[tuple[int, float, int]],
+        q: NDArray[np.float64],
+        minima: frozenset[tuple[int, float, int]] = frozenset(),
+    ) -> None:
+        """Impose the clearance rows (segment, sigma, pair index) on solves that start from target q (12,);
+        those in ``minima`` sit at a pair's minimum located between the samples.
 
-        A row asks for DI_thred + margin, or for its distance at q when that is less, but never for less than
-        the accepted level (DI_thred + half the margin, what the refinement accepts at its samples). Rows
-        within the margin at q appear when rows are added at new samples of an accepted point (between the
-        fine samples, or where a pair's minimum moved): asking for the full margin there makes SLSQP buy it
-        back at the objective's cost, the refinement refuses the step as worse, and stalls (scene C stopped
-        0.8 % above its optimum so). A colliding start is still pushed out to the accepted level.
+        A row asks for DI_thred + margin, or, when q keeps less, for a quarter margin less than q keeps, but
+        never for less than the refinement accepts (:data:`ACCEPT_SAMPLES`; a row at a minimum asks for
+        everything that much less, down to :data:`ACCEPT_MINIMA`). A colliding start is pushed out to the
+        accepted level. Two rules this replaces stalled the refinement on scene C, where F pays about 0.3 %
+        per millimetre of clearance: asking the full margin of a row that q keeps only partly (rows appear
+        within the margin at new samples, SLSQP bought the margin back at the objective's cost and the step
+        was refused as worse: 0.8 % above the optimum), and asking exactly what q keeps (a ratchet: a
+        motion could never come closer than its first accepted point, and its minima, accepted down to
+        DI_thred + ACCEPT_MINIMA margins, were pushed up to the samples' level).
         """
         self.rows = list(rows)
         self.row_levels = np.full(len(self.rows), self.level)
         self._cache_x = None
         if self.rows:
             d = self._row_distances(q)[0]
-            self.row_levels = np.clip(d, self.accepted, self.level)
+            lowered = (self.accepted - self.accepted_minima) * np.array([r in minima for r in self.rows])
+            give = _ROW_GIVE * self.margin
+            self.row_levels = np.clip(d - give, self.accepted - lowered, self.level - lowered)
 
     def _clearance(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         d, J = self._row_distances(q)
@@ -331,10 +360,12 @@ def solve(
     rows: list[tuple[int, float, int]],
     settings: RefineSettings,
     radius: float = np.inf,
+    minima: frozenset[tuple[int, float, int]] = frozenset(),
 ) -> NDArray[np.float64] | None:
-    """One SLSQP solve from q with the given clearance rows, the joints within ``radius`` of q [rad]; the
-    result projected onto the FK equality (None when the projection has no IK solution)."""
-    prob.set_rows(rows, q)
+    """One SLSQP solve from q with the given clearance rows (those in ``minima`` at pairs' minima between
+    the samples: :meth:`JointSpaceProblem.set_rows`), the joints within ``radius`` of q [rad]; the result
+    projected onto the FK equality (None when the projection has no IK solution)."""
+    prob.set_rows(rows, q, minima)
     res = minimize(
         prob.f,
         prob.pack(q),

@@ -35,7 +35,14 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2, N_JOINTS
 from taccs.kinematics.pose import frame2_params
-from taccs.planning.joint_space import JointSpaceProblem, full_angle_range, segment_configs, solve
+from taccs.planning.joint_space import (
+    ACCEPT_MINIMA,
+    ACCEPT_SAMPLES,
+    JointSpaceProblem,
+    full_angle_range,
+    segment_configs,
+    solve,
+)
 from taccs.planning.objectives import f_b1, f_s
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
@@ -114,13 +121,14 @@ def _close_rows(
     reach: float,
     also: frozenset[tuple[int, float]] = frozenset(),
     slack: float = 0.0,
-) -> tuple[set[tuple[int, float, int]], float]:
+) -> tuple[set[tuple[int, float, int]], float, set[tuple[int, float, int]]]:
     """(segment, sigma, pair) rows whose exact distance is below DI_thred + reach, and the least distance, at
     ``n_samples`` even samples per segment and the (segment, sigma) samples ``also``, and at the close pairs'
-    minima between them (counted ``slack`` [m] higher)."""
+    minima between them (counted ``slack`` [m] higher); and the rows at those minima (a subset)."""
     qs = ws.problem.q_start
     sigma = np.linspace(0.0, 1.0, n_samples)
     rows: set[tuple[int, float, int]] = set()
+    minima: set[tuple[int, float, int]] = set()
     least = np.inf
     level = ws.problem.clearance_threshold + reach
     half_h = 0.5 * ws.problem.slice_spacing
@@ -148,17 +156,21 @@ def _close_rows(
         # scene A 6 mm below the samples, within 1/64 of sigma): locate it (:func:`_pair_minima`), count
         # its distance in ``least`` (else a step is accepted whose motion dips below the threshold between
         # samples, and the certificate refuses it) and impose a row there.
+        # A minimum at a segment's end sample is searched for too, on its one side: the distance can turn
+        # just before the end (scene A: 1.7 mm below the last sample, at sigma 0.993).
         i_min, c_min = np.nonzero(minimum)
-        inner = (i_min > 0) & (i_min < len(sig) - 1)
-        i_min, c_min = i_min[inner], c_min[inner]
-        inner = np.isfinite(d[i_min - 1, c_min]) & np.isfinite(d[i_min + 1, c_min])
+        last = len(sig) - 1
+        inner = np.isfinite(d[np.maximum(i_min - 1, 0), c_min]) & np.isfinite(
+            d[np.minimum(i_min + 1, last), c_min]
+        )
         i_min, c_min = i_min[inner], c_min[inner]
         if i_min.size:
             sig_star, d_star = _pair_minima(ws, seg, q, sig, d, i_min, c_min)
             least = min(least, float(d_star.min()) + slack)
-            for t, c in zip(sig_star.tolist(), c_min.tolist(), strict=True):
-                rows.add((seg, round(t, 6), int(c)))
-    return rows, least
+            moved = sig_star != sig[i_min]  # else the minimum is the sample itself
+            for t, c in zip(sig_star[moved].tolist(), c_min[moved].tolist(), strict=True):
+                minima.add((seg, round(t, 6), int(c)))
+    return rows | minima, least, minima
 
 
 def _pair_minima(
@@ -171,7 +183,8 @@ def _pair_minima(
     c_min: NDArray[np.intp],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Where between its neighbouring samples each sampled minimum ``d[i_min, c_min]`` of a pair's exact
-    distance along segment ``seg`` really lies, and its distance there: shapes (K,), (K,) [-, m].
+    distance along segment ``seg`` really lies, and its distance there: shapes (K,), (K,) [-, m]. A minimum
+    at an end sample is searched for between it and its one neighbour.
 
     Near an obstacle's edge the distance along a segment has a kink (a V), where parabolic interpolation
     converges slowly: the bracket is cut instead where the tangents at its ends meet (exact for a V, and
@@ -193,7 +206,8 @@ def _pair_minima(
         cols = np.tile(c_min, n // k)
         return dist[rows, cols], grad[rows, cols] @ stroke
 
-    x3 = np.concatenate([sig[i_min - 1], sig[i_min], sig[i_min + 1]])
+    last = len(sig) - 1
+    x3 = np.concatenate([sig[np.maximum(i_min - 1, 0)], sig[i_min], sig[np.minimum(i_min + 1, last)]])
     y3, s3 = value_slope(x3)
     (xa, xb, xc), (ya, yb, yc), (sa, sb, sc) = x3.reshape(3, k), y3.reshape(3, k), s3.reshape(3, k)
     best_x, best_y = xb.copy(), yb.copy()
@@ -291,7 +305,7 @@ def refine_target(
     prob = JointSpaceProblem(ws, objective, kind, margin)
     q0 = np.asarray(q0, dtype=float).copy()
     fine = 4 * (settings.constraint_samples - 1) + 1
-    level = ws.problem.clearance_threshold + 0.5 * margin
+    level = prob.accepted
     if not clearance:
         q_free = solve(prob, q0, [], settings)
         return evaluate_target(ws, q0 if q_free is None else q_free, objective, kind)
@@ -304,15 +318,17 @@ def refine_target(
     # The extra rows' samples count for the clearance of every step (else a start that is clear at the even
     # samples but not there would be "clear" already, and a repair would never move).
     also = frozenset((seg, sigma) for seg, sigma, _ in extra_rows or ())
-    # The minima between the samples need only keep the threshold (the certificate's bound): asking half the
-    # margin there too stalled the refinement where a pair's distance has a kink (each step along the
-    # boundary moves the kink's minimum to where no row yet holds it, a little below the rows), 2-3 mm
-    # (0.8 % of F) above scene C's optimum.
-    slack = 0.5 * margin
-    rows, least = _close_rows(ws, q0, fine, settings.activation, also, slack)
+    # The minima between the samples need keep less than the samples (ACCEPT_MINIMA, ACCEPT_SAMPLES): asking
+    # as much there stalled the refinement where a pair's distance has a kink (each step along the boundary
+    # moves the kink's minimum to where no row yet holds it, a little below the rows), 2-3 mm (0.8 % of F)
+    # above scene C's optimum; asking only the threshold left the certificate no room to prove them.
+    slack = (ACCEPT_SAMPLES - ACCEPT_MINIMA) * margin
+    rows, least, minima = _close_rows(ws, q0, fine, settings.activation, also, slack)
     rows |= extra_rows or set()
     if hint is not None:
-        rows |= _close_rows(ws, hint, fine, settings.activation)[0]
+        hint_rows, _, hint_minima = _close_rows(ws, hint, fine, settings.activation)
+        rows |= hint_rows
+        minima |= hint_minima
     q = q0
     value = evaluate_target(ws, q, objective, kind).value
     radius = settings.trust_radius
@@ -320,12 +336,13 @@ def refine_target(
     for round_ in range(settings.rounds):
         if least < level and round_ >= _MAX_RESTORING:
             break  # still not clear: restoring from deep in a collision rarely ends anywhere good
-        q_new = solve(prob, q, sorted(rows), settings, radius)
+        q_new = solve(prob, q, sorted(rows), settings, radius, frozenset(minima))
         if q_new is None:
             radius *= 0.5
             continue
-        new_rows, new_least = _close_rows(ws, q_new, fine, settings.activation, also, slack)
+        new_rows, new_least, new_minima = _close_rows(ws, q_new, fine, settings.activation, also, slack)
         rows |= new_rows
+        minima |= new_minima
         new_value = evaluate_target(ws, q_new, objective, kind).value
         feasible_step = new_least >= level and new_value <= value + 1e-12
         restoring = least < level and new_least > least
