@@ -107,9 +107,12 @@ _TIE_SAMPLES = 17
 #: An IK branch slot whose solution at a target's frame-2 pose is within this of the target's joints (largest
 #: joint) counts as the target's own: two slots meet at a singularity (arm 2's elbow at J3 = 0) [rad].
 _NEAR_SLOT = 0.1
-#: Rounds of the sweep of the certified target's branch pairs at most (they go on while they improve: on
-#: scene C a first round may end on another piece above the optimum's, seed 17 at 11.03).
-_SWEEP_ROUNDS = 3
+#: Rounds of the sweep of the certified target's branch pairs at most, and the rounds in a row that gain
+#: less than ``SearchSettings.agree`` that end it. On scene C a first round may end on another piece above
+#: the optimum's (seed 17 at 11.03), and 8 starts miss the optimum's piece about once in ten (seed 22: the
+#: first round gained nothing at 10.98, the second reached 10.5977).
+_SWEEP_ROUNDS = 4
+_SWEEP_MISSES = 2
 
 
 class Found(NamedTuple):
@@ -443,8 +446,9 @@ def pair_sweep(
 ) -> Found:
     """``found``, or a better certified target refined from clear targets of its own IK branch pairs
     (:func:`near_pairs`) spread over the box (:func:`taccs.planning.screening.pair_starts`,
-    ``SearchSettings.sweep_starts`` of them per round). Rounds (each from a fresh screen, about the new
-    target's pairs) go on while they improve, ``_SWEEP_ROUNDS`` at most.
+    ``SearchSettings.sweep_starts`` of them per round). Rounds (each from a fresh screen, about the best
+    target's pairs, away from every pose started from) go on until two in a row gain less than
+    ``SearchSettings.agree``, ``_SWEEP_ROUNDS`` at most.
 
     Where obstacles decide the optimum, the constrained optima of one branch pair lie on separate pieces of
     the feasible set (scene C: 10.97 and the optimum 10.59 are separated by poses colliding 0.14 m deep), and
@@ -458,15 +462,19 @@ def pair_sweep(
     best, cert = found.target, found.certificate
     # Poses already started from, which a later round's starts keep away from (the certified ones too).
     tried = frame2_params(ws.robot.fk(best.q)[0])[None]
+    misses = 0
     for _ in range(_SWEEP_ROUNDS):
         pairs = near_pairs(ws, best.q)
         starts = pair_starts(ws, config.objective, search, rng, pairs, tried, search.sweep_starts, kind=kind)
         tried = np.vstack([tried, *(s.pose[None] for s in starts)])
         round_best, round_cert = _sweep_round(ws, config, starts, best, cert, kind)
-        if round_best is best:
+        gained = best.value - round_best.value > search.agree * abs(best.value)
+        misses = 0 if gained else misses + 1
+        if round_best is not best:
+            best, cert = round_best, round_cert
+            tried = np.vstack([tried, frame2_params(ws.robot.fk(best.q)[0])[None]])
+        if misses >= _SWEEP_MISSES:
             break
-        best, cert = round_best, round_cert
-        tried = np.vstack([tried, frame2_params(ws.robot.fk(best.q)[0])[None]])
     return found._replace(
         target=best, certificate=cert, constrained=found.constrained or best is not found.target
     )
