@@ -426,7 +426,10 @@ class PlannerConfig:
         certification: the certificate of a returned motion.
         viapoints: motions through via-points (method ``"viapoints"``).
         polish_search: the budget of that refinement (fewer constrained refinements and hops than the
-            default method's ``search``: the paper's methods already spent time in their swarms).
+            default method's ``search``: the paper's methods already spent time in their swarms); single's.
+        layer1_search: the bi-layer's (Eq. 11): ``polish_search`` without the pair sweep and the hops. On
+            cases 1-2 and scenes A-B (44 runs) they never changed f_b1 by more than 0.005 %, where the
+            rescreens' rounds decide it (scene A's and B's hard seeds), and cost about 40 % of the time.
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -443,6 +446,11 @@ class PlannerConfig:
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish_search: SearchSettings = field(
         default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
+    )
+    layer1_search: SearchSettings = field(
+        default_factory=lambda: SearchSettings(
+            max_constrained=6, constrained_per_basin=3, hops=0, pushes=2, sweep_starts=0
+        )
     )
     polish: bool = True
     max_restarts: int = 5
@@ -471,6 +479,7 @@ class PlannerConfig:
             "certification": dataclasses.asdict(self.certification),
             "viapoints": dataclasses.asdict(self.viapoints),
             "polish_search": dataclasses.asdict(self.polish_search),
+            "layer1_search": dataclasses.asdict(self.layer1_search),
             "polish": self.polish,
             "max_restarts": self.max_restarts,
             "single_t_lower": self.single_t_lower,
@@ -490,6 +499,9 @@ class PlannerConfig:
             polish_search=SearchSettings(**d["polish_search"])
             if "polish_search" in d
             else cls().polish_search,
+            layer1_search=SearchSettings(**d["layer1_search"])
+            if "layer1_search" in d
+            else cls().layer1_search,
             viapoints=ViaPointSettings(**d.get("viapoints", {})),
             polish=bool(d.get("polish", True)),
             max_restarts=int(d.get("max_restarts", 5)),

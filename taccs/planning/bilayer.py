@@ -15,8 +15,9 @@
 
 With ``PlannerConfig.polish`` (a deviation from Algorithm A2, on by default) layer 1's personal bests and the
 screen's starts for Eq. 11 are refined in joint space under the full motion constraints (the default method's
-search, :func:`taccs.planning.direct.search_targets`: wider screens, the pair sweep and hops where the
-clearance costs something, as it does at case 1's Eq. 11 optimum), the best certified one is the layer-1
+search, :func:`taccs.planning.direct.search_targets`, with ``PlannerConfig.layer1_search``: wider screens
+while their rounds disagree where the clearance costs something, as it does at case 1's Eq. 11 optimum; no
+pair sweep and no hops, which never changed f_b1 by more than 0.005 %), the best certified one is the layer-1
 result (so the judgement is part of the refinement), and layer 2's times are replaced by the closed-form
 optimum (:func:`taccs.planning.timing.best_times`) when it is lower. Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
@@ -189,7 +190,7 @@ def plan_bilayer(
             starts = sorted([best, *others, *screened], key=lambda s: s.value)
             found, _ = search_targets(
                 ws,
-                config.replace(search=config.polish_search),
+                config.replace(search=config.layer1_search),
                 starts,
                 rng,
                 kind="eq11",
