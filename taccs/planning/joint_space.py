@@ -86,6 +86,7 @@ class JointSpaceProblem:
         self.accepted = p.clearance_threshold + 0.5 * margin
         self.rows: list[tuple[int, float, int]] = []  # (segment, sigma, pair index) of each clearance row
         self.row_levels = np.zeros(0)  # the distance each row asks for [m]
+        self._layout = _RowLayout(self.rows, len(ws.pairs))
         self._linear = self._linear_rows()
         self._cache_x: NDArray | None = None
         self._cache: tuple | None = None
@@ -199,6 +200,7 @@ class JointSpaceProblem:
         self.rows = list(rows)
         self.row_levels = np.full(len(self.rows), self.level)
         self._cache_x = None
+        self._layout = _RowLayout(self.rows, len(self.ws.pairs))
         if self.rows:
             d = self._row_distances(q)[0]
             self.row_levels = np.clip(d, self.accepted, self.level)
@@ -212,20 +214,11 @@ class JointSpaceProblem:
         n = len(self.rows)
         if n == 0:
             return np.zeros(0), np.zeros((0, _N_VAR))
-        configs, select, keys = _sample_configs(self.qs, q, self.rows, len(self.ws.pairs))
-        d, g = self.ws.pairs.evaluate(configs, select)
-        val = np.empty(n)
+        lay = self._layout
+        d, g = self.ws.pairs.evaluate(lay.configs(self.qs, q), lay.select)
         J = np.zeros((n, _N_VAR))
-        for r, (seg, sigma, pair) in enumerate(self.rows):
-            c = keys[(seg, sigma)]
-            val[r] = d[c, pair]
-            gc = g[c, pair]
-            if seg == 0:
-                J[r, :6] = sigma * gc[:6]
-            else:
-                J[r, :6] = gc[:6]
-                J[r, 6:N_JOINTS] = sigma * gc[6:]
-        return val, J
+        J[:, :N_JOINTS] = lay.chain * g[lay.config, lay.pair]
+        return d[lay.config, lay.pair], J
 
     def _linear_rows(self) -> NDArray[np.float64]:
         """The rows of the slack, time and T_max constraints (49, 26); only the acceleration rows' t entries
@@ -308,21 +301,41 @@ def segment_configs(qs: NDArray[np.float64], q: NDArray[np.float64], seg: int, s
     return out
 
 
-def _sample_configs(qs, q, rows, n_pairs):  # noqa: ANN001, ANN202
-    """The distinct (segment, sigma) configurations of the clearance rows and which pairs each needs."""
-    keys: dict[tuple[int, float], int] = {}
-    for seg, sigma, _ in rows:
-        keys.setdefault((seg, sigma), len(keys))
-    seg = np.array([k[0] for k in keys])
-    sigma = np.array([k[1] for k in keys])[:, None]
-    configs = np.empty((len(keys), N_JOINTS))
-    # Segment 0: arm 1 from its start to its target, arm 2 at its start; segment 1: arm 1 at its target.
-    configs[:, ARM1] = np.where(seg[:, None] == 0, qs[ARM1] + sigma * (q[ARM1] - qs[ARM1]), q[ARM1])
-    configs[:, ARM2] = np.where(seg[:, None] == 0, qs[ARM2], qs[ARM2] + sigma * (q[ARM2] - qs[ARM2]))
-    select = np.zeros((len(keys), n_pairs), dtype=bool)
-    for s_, sig, pair in rows:
-        select[keys[(s_, sig)], pair] = True
-    return configs, select, keys
+class _RowLayout:
+    """Where the clearance rows (segment, sigma, pair) sit in one batch of Coal queries: the distinct
+    (segment, sigma) configurations, the pairs each needs, and each row's chain rule (d config / d q).
+
+    Made once per solve (:meth:`JointSpaceProblem.set_rows`): every SLSQP iteration reuses it, and the rows'
+    distances and gradients are gathered with it by fancy indexing rather than a loop over the rows.
+    """
+
+    def __init__(self, rows: list[tuple[int, float, int]], n_pairs: int) -> None:
+        keys: dict[tuple[int, float], int] = {}
+        for seg, sigma, _ in rows:
+            keys.setdefault((seg, sigma), len(keys))
+        self.seg = np.array([k[0] for k in keys], dtype=np.intp)
+        self.sigma = np.array([k[1] for k in keys], dtype=float)
+        #: Each row's configuration (index into the distinct ones) and pair.
+        self.config = np.array([keys[(seg, sigma)] for seg, sigma, _ in rows], dtype=np.intp)
+        self.pair = np.array([pair for _, _, pair in rows], dtype=np.intp)
+        self.select = np.zeros((len(keys), n_pairs), dtype=bool)
+        self.select[self.config, self.pair] = True
+        # d config / d q of each row: segment 0 moves arm 1 by sigma (arm 2 at its start); segment 1 has
+        # arm 1 at its target and moves arm 2 by sigma.
+        row_seg = self.seg[self.config]
+        row_sigma = self.sigma[self.config][:, None]
+        self.chain = np.empty((len(rows), N_JOINTS))
+        self.chain[:, ARM1] = np.where(row_seg[:, None] == 0, row_sigma, 1.0)
+        self.chain[:, ARM2] = np.where(row_seg[:, None] == 0, 0.0, row_sigma)
+
+    def configs(self, qs: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The distinct (segment, sigma) configurations for target q (12,): shape (k, 12)."""
+        seg0 = (self.seg == 0)[:, None]
+        sigma = self.sigma[:, None]
+        configs = np.empty((len(self.seg), N_JOINTS))
+        configs[:, ARM1] = np.where(seg0, qs[ARM1] + sigma * (q[ARM1] - qs[ARM1]), q[ARM1])
+        configs[:, ARM2] = np.where(seg0, qs[ARM2], qs[ARM2] + sigma * (q[ARM2] - qs[ARM2]))
+        return configs
 
 
 def solve(
