@@ -168,6 +168,10 @@ class SearchSettings:
             sampled-clear targets of the certified target's IK branch pairs (with the pairs that meet it
             near a singularity), spread over a fresh screen's box, are refined with the clearance
             constraints, in rounds while they improve (:func:`taccs.planning.direct.pair_sweep`); 0: none.
+        settled_sweep: the sweep and the hops run also where the first rescreen round agreed with the first
+            round (within ``agree``); False: only where some round ended in another basin, or the rescreens
+            did not run. Two first rounds that agree have mostly found the basin the sweep and the hops
+            would (the bi-layer's layer 1: :attr:`PlannerConfig.layer1_search`).
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).
@@ -188,6 +192,7 @@ class SearchSettings:
     rescreens: int = 3
     agree: float = 0.001
     sweep_starts: int = 8
+    settled_sweep: bool = True
     diagnose: bool = True
 
     def __post_init__(self) -> None:
@@ -208,8 +213,9 @@ class SearchSettings:
         _check("SearchSettings", "rescreens", self.rescreens, 1, integer=True)
         _check("SearchSettings", "agree", self.agree, 0.0)
         _check("SearchSettings", "sweep_starts", self.sweep_starts, 0, integer=True)
-        if not isinstance(self.diagnose, bool):
-            raise ValueError(f"SearchSettings.diagnose must be true or false, got {self.diagnose!r}")
+        for name in ("settled_sweep", "diagnose"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"SearchSettings.{name} must be true or false, got {getattr(self, name)!r}")
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)
@@ -427,9 +433,11 @@ class PlannerConfig:
         viapoints: motions through via-points (method ``"viapoints"``).
         polish_search: the budget of that refinement (fewer constrained refinements and hops than the
             default method's ``search``: the paper's methods already spent time in their swarms); single's.
-        layer1_search: the bi-layer's (Eq. 11): ``polish_search`` without the pair sweep and the hops. On
-            cases 1-2 and scenes A-B (44 runs) they never changed f_b1 by more than 0.005 %, where the
-            rescreens' rounds decide it (scene A's and B's hard seeds), and cost about 40 % of the time.
+        layer1_search: the bi-layer's (Eq. 11): ``polish_search`` whose pair sweep and hops run only where a
+            rescreen round ended in another basin than the first round (``settled_sweep`` False). On cases
+            1-2 and scenes A-B (44 runs) the sweep and the hops never changed f_b1 by more than 0.005 % and
+            cost about 40 % of the time (the first two rounds agree on 8 of 10 case-1 seeds); on scene C,
+            whose rounds disagree, the sweep reaches 2.95 from 3.01.
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -449,7 +457,7 @@ class PlannerConfig:
     )
     layer1_search: SearchSettings = field(
         default_factory=lambda: SearchSettings(
-            max_constrained=6, constrained_per_basin=3, hops=0, pushes=2, sweep_starts=0
+            max_constrained=6, constrained_per_basin=3, hops=3, pushes=2, settled_sweep=False
         )
     )
     polish: bool = True

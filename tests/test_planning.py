@@ -462,10 +462,18 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
     assert calls == [(wide, max(wide, config.search.max_samples), "eq11")] * 2
     assert [s.n_poses for s in screens] == [wide, wide]
     assert best.target.value == 4.5 and best.kinematic == 3.0  # the best target, the least kinematic value
+    assert not best.settled  # the first rescreen round ended elsewhere (4.5 against 5.0)
+    rounds[:] = [5.0002]  # the first rescreen round agrees with the search's first round: settled
+    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    assert len(screens) == 1 and best.target.value == 5.0 and best.settled
     calls.clear()
     rounds[:] = [4.5, 4.2, 4.9, 4.0]  # never agree: ``rescreens`` rounds
     best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(calls) == len(screens) == config.search.rescreens and best.target.value == 4.2
+    assert not best.settled
+    rounds[:] = [4.5, 4.2, 4.2001]  # the second round ended elsewhere, the third agreed: not settled
+    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    assert len(screens) == 3 and best.target.value == 4.2 and not best.settled
     off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
     assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, [])
 
@@ -561,3 +569,21 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     cert, repaired = _certify_or_repair(ws, config, r, "eq8")
     reference = _best_known("sceneC_under_shelf") or 10.5859
     assert cert.ok and 2.0 * repaired.value <= reference * 1.003  # F = 2 f_s with w1 = w2 = 1/2
+
+
+def test_layer1_search_sweeps_and_hops_only_where_the_rounds_never_agreed() -> None:
+    """The bi-layer's layer-1 search skips the pair sweep and the hops on a target the first rescreen round
+    agreed with (``settled_sweep`` False); the other searches, and an unsettled target, keep them."""
+    from taccs.planning import direct
+    from taccs.planning.refine import Refined
+    from taccs.settings import PlannerConfig
+
+    config = PlannerConfig()
+    layer1 = config.replace(search=config.layer1_search)
+    assert not config.layer1_search.settled_sweep and config.polish_search.settled_sweep
+    settled = direct.Found(Refined(np.zeros(12), np.ones(2), 5.0, True), object(), 4.0, True, settled=True)
+    # The workspace is never touched: both return before searching.
+    assert direct.pair_sweep(None, layer1, settled, np.random.default_rng(0)) is settled
+    assert direct.hopped(None, layer1, settled, np.random.default_rng(0)) is settled
+    assert direct._settled(layer1, settled) and not direct._settled(layer1, settled._replace(settled=False))
+    assert not direct._settled(config.replace(search=config.polish_search), settled)

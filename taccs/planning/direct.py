@@ -113,13 +113,15 @@ _SWEEP_ROUNDS = 3
 
 class Found(NamedTuple):
     """What :func:`certified_best` found: the best certified target, its certificate, the lowest objective
-    of the kinematic optima it saw (no clearance constraint: what the clearance cost), and whether
-    refinements with the clearance constraints were needed (then hops may lead lower: :func:`hopped`)."""
+    of the kinematic optima it saw (no clearance constraint: what the clearance cost), whether refinements
+    with the clearance constraints were needed (then hops may lead lower: :func:`hopped`), and whether the
+    first round of :func:`rescreened` agreed with it (``settled``: no round ended in another basin)."""
 
     target: Refined
     certificate: MotionCertificate
     kinematic: float
     constrained: bool = False
+    settled: bool = False
 
 
 def certified_best(
@@ -359,7 +361,8 @@ def rescreened(
     Obstacles leave the optimum in a thin part of the feasible set, which one screen's starts often miss:
     scene C's plans fell into basins 4-42 % above it. A round whose target differs from the best so far by
     more than ``config.search.agree`` is followed by another (at most ``config.search.rescreens``): the
-    rounds ended in different basins, so which basin a round ends in is a matter of its starts.
+    rounds ended in different basins, so which basin a round ends in is a matter of its starts. A round that
+    agrees ends the rescreens; the result is ``settled`` if the first one agreed (no round ended elsewhere).
     """
     st = config.search
     if not st.rescreen_samples or not _clearance_costs(found):
@@ -368,7 +371,7 @@ def rescreened(
         st, samples=st.rescreen_samples, max_samples=max(st.rescreen_samples, st.max_samples)
     )
     screens = []
-    for _ in range(st.rescreens):
+    for round_ in range(st.rescreens):
         again = screen_starts(ws, config.objective, search, rng, kind=kind)
         screens.append(again)
         other = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
@@ -378,7 +381,7 @@ def rescreened(
         if other.target.value < before:
             found = other._replace(kinematic=min(found.kinematic, other.kinematic))
         if abs(other.target.value - before) <= st.agree * abs(before):
-            break
+            return found._replace(settled=round_ == 0), screens
     return found, screens
 
 
@@ -388,7 +391,7 @@ def hopped(
     """``found`` after perturbation restarts (:func:`_hop`, ``config.search.hops``) where its clearance
     constraints are active: hops explore the boundary of the feasible set, and when the clearance costs
     nothing (the certified value is the lowest kinematic optimum seen) they cannot lead lower."""
-    if not (found.constrained and config.search.hops and _clearance_costs(found)):
+    if not (found.constrained and config.search.hops and _clearance_costs(found)) or _settled(config, found):
         return found
     r, cert = _hop(ws, config, found.target, found.certificate, kind, rng)
     return found._replace(target=r, certificate=cert)
@@ -396,6 +399,12 @@ def hopped(
 
 def _clearance_costs(found: Found) -> bool:
     return found.target.value > found.kinematic + 1e-9 * abs(found.kinematic)
+
+
+def _settled(config: PlannerConfig, found: Found) -> bool:
+    """Whether the sweep and the hops are skipped: the first rescreen round agreed with ``found``'s first
+    round and the search asks for them only where not (``SearchSettings.settled_sweep`` False)."""
+    return found.settled and not config.search.settled_sweep
 
 
 def search_targets(
@@ -452,7 +461,7 @@ def pair_sweep(
     starts from everywhere in the box.
     """
     search = config.search
-    if not search.sweep_starts or not _clearance_costs(found):
+    if not search.sweep_starts or not _clearance_costs(found) or _settled(config, found):
         return found
     best, cert = found.target, found.certificate
     # Poses already started from, which a later round's starts keep away from (the certified ones too).
