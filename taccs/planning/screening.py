@@ -383,17 +383,23 @@ def pair_starts(
     order = np.argsort(sub[rows, k], kind="stable")
     rows, k = rows[order], k[order]
     i, j = cols[k] // N_ARM_BRANCHES, cols[k] % N_ARM_BRANCHES
-    clear = sampled_clear(ws, table.targets(rows, i, j), search.screen_samples)
     span = np.maximum(ws.problem.bounds[:, 1] - ws.problem.bounds[:, 0], 1e-12)
     taken = np.asarray(avoid, dtype=float).reshape(-1, 6)
     picks: list[int] = []
-    for m in np.flatnonzero(clear):
-        if len(picks) >= count:
-            break
-        pose = table.poses[rows[m]][None]
-        if _away(pose, taken, span)[0]:
-            picks.append(int(m))
-            taken = np.vstack([taken, pose])
+    # The candidates' motions are checked in value order, in batches of growing size, until ``count`` are
+    # picked: checking all of them (tens of thousands) took most of a sweep round's screen.
+    position, width = 0, 256
+    while position < rows.size and len(picks) < count:
+        batch = np.arange(position, min(position + width, rows.size))
+        position, width = batch[-1] + 1, min(2 * width, _SCAN_BATCH)
+        clear = sampled_clear(ws, table.targets(rows[batch], i[batch], j[batch]), search.screen_samples)
+        for m in batch[clear].tolist():
+            if len(picks) >= count:
+                break
+            pose = table.poses[rows[m]][None]
+            if _away(pose, taken, span)[0]:
+                picks.append(m)
+                taken = np.vstack([taken, pose])
     return [
         Start(
             q=table.targets(rows[m : m + 1], i[m : m + 1], j[m : m + 1])[0],
