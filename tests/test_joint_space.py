@@ -36,25 +36,25 @@ def problem() -> JointSpaceProblem:
     return prob
 
 
-def _numeric(fun, x: np.ndarray, side: int = 0) -> np.ndarray:  # noqa: ANN001
+def _numeric(fun, x: np.ndarray, side: int = 0, step: float = STEP) -> np.ndarray:  # noqa: ANN001
     """Central differences (side 0), or one-sided ones (1 forward, -1 backward) with a tenth of the step."""
     if side:
         f0 = fun(x)
         cols = []
         for i in range(x.size):
             e = np.zeros_like(x)
-            e[i] = 0.1 * STEP * side
+            e[i] = 0.1 * step * side
             diff = fun(x + e) - f0
             cols.append(((diff + np.pi) % (2 * np.pi) - np.pi) / e[i])
         return np.stack(cols, axis=1)
     cols = []
     for i in range(x.size):
         e = np.zeros_like(x)
-        e[i] = STEP
+        e[i] = step
         # Wrapped: an orientation row jumps by 2 pi where its angle crosses +-pi (every true difference
         # over the step is far below pi).
         diff = fun(x + e) - fun(x - e)
-        cols.append(((diff + np.pi) % (2 * np.pi) - np.pi) / (2 * STEP))
+        cols.append(((diff + np.pi) % (2 * np.pi) - np.pi) / (2 * step))
     return np.stack(cols, axis=1)
 
 
@@ -87,9 +87,13 @@ def test_constraint_jacobians_match_finite_differences(problem: JointSpaceProble
     problem._cache_x = None
     analytic = problem.ineq_jac(x)
     # A clearance row is only piecewise smooth: where the closest features of a pair switch within the step
-    # (an edge passing a corner), the analytic derivative is one of the one-sided ones.
+    # (an edge passing a corner), the analytic derivative is one of the one-sided ones. Where a close pair's
+    # distance is strongly curved, the central difference's truncation error exceeds the tolerance (seed
+    # 4745: 1.1e-3 relative); a quarter step cuts it 16-fold, and GJK's noise stays below JAC_ATOL there.
     central, forward, backward = (_numeric(ineq, x, side) for side in (0, 1, -1))
-    close = [np.isclose(analytic, fd, rtol=JAC_RTOL, atol=JAC_ATOL) for fd in (central, forward, backward)]
+    fine = _numeric(ineq, x, step=STEP / 4)
+    estimates = (central, forward, backward, fine)
+    close = [np.isclose(analytic, fd, rtol=JAC_RTOL, atol=JAC_ATOL) for fd in estimates]
     bad = ~np.logical_or.reduce(close)
     assert not bad.any(), (np.argwhere(bad), analytic[bad], central[bad])
 
