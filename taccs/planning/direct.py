@@ -457,7 +457,8 @@ def pair_sweep(
     (:func:`near_pairs`) spread over the box (:func:`taccs.planning.screening.pair_starts`,
     ``SearchSettings.sweep_starts`` of them per round). Rounds (each from a fresh screen, about the best
     target's pairs, away from every pose started from) go on until two in a row gain less than
-    ``SearchSettings.agree``, ``_SWEEP_ROUNDS`` at most.
+    ``SearchSettings.agree``, ``_SWEEP_ROUNDS`` at most. Skipped where the clearance costs nothing, and
+    where the search is settled and asks for no sweep there (:func:`_settled`).
 
     Where obstacles decide the optimum, the constrained optima of one branch pair lie on separate pieces of
     the feasible set (scene C: 10.97 and the optimum 10.59 are separated by poses colliding 0.14 m deep), and
