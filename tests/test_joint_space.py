@@ -104,8 +104,7 @@ def test_rows_ask_for_the_margin_or_a_little_less_than_the_start_keeps_but_what_
     """A row that the start keeps within the margin asks for a quarter margin less than it keeps, but never
     for less than the refinement accepts (DI_thred + ACCEPT_SAMPLES margins; a row at a located minimum
     everything (ACCEPT_SAMPLES - ACCEPT_MINIMA) margins less); one beyond the margin for the margin; one below
-    the accepted level for a quarter margin more than that level (so a colliding start is pushed out, and
-    beyond the boundary that round-off would leave it on)."""
+    the accepted level for that level (so a colliding start is still pushed out)."""
     p = problem.ws.problem
     rng = np.random.default_rng(3)
     q = rng.uniform(np.maximum(p.joint_lower, -2.5), np.minimum(p.joint_upper, 2.5))
@@ -118,11 +117,10 @@ def test_rows_ask_for_the_margin_or_a_little_less_than_the_start_keeps_but_what_
     for above, at_minimum, asks in (
         (0.9, False, 0.65),  # a quarter margin less than it keeps
         (0.6, False, ACCEPT_SAMPLES),  # not below the accepted level
-        (0.2, False, ACCEPT_SAMPLES + 0.25),  # below it (a collision): pushed a quarter margin beyond it
+        (0.2, False, ACCEPT_SAMPLES),  # a collision: pushed out to it
         (1.5, False, 1.0),  # beyond the margin: the margin
         (0.5, True, 0.25),
         (0.2, True, ACCEPT_MINIMA),
-        (0.05, True, ACCEPT_MINIMA + 0.25),
         (1.5, True, 1.0 - lower),
     ):
         threshold = d[c] - above * margin

@@ -216,17 +216,13 @@ class JointSpaceProblem:
 
         A row asks for DI_thred + margin, or, when q keeps less, for a quarter margin less than q keeps, but
         never for less than the refinement accepts (:data:`ACCEPT_SAMPLES`; a row at a minimum asks for
-        everything that much less, down to :data:`ACCEPT_MINIMA`). A row that q keeps below the accepted
-        level (a colliding start) asks for a quarter margin more than that level.
-
-        Two rules this replaces stalled the refinement on scene C, where F pays about 0.3 % per millimetre
-        of clearance: asking the full margin of a row that q keeps only partly (rows appear within the
-        margin at new samples, SLSQP bought the margin back at the objective's cost and the step was
-        refused as worse: 0.8 % above the optimum), and asking exactly what q keeps (a ratchet: a motion
-        could never come closer than its first accepted point, and its minima, accepted down to DI_thred +
-        ACCEPT_MINIMA margins, were pushed up to the samples' level). Pushing a colliding start exactly to
-        the accepted level left it on the boundary, a hair below after round-off, never restored (a
-        via-point scene's straight attempt then found no motion).
+        everything that much less, down to :data:`ACCEPT_MINIMA`). A colliding start is pushed out to the
+        accepted level. Two rules this replaces stalled the refinement on scene C, where F pays about 0.3 %
+        per millimetre of clearance: asking the full margin of a row that q keeps only partly (rows appear
+        within the margin at new samples, SLSQP bought the margin back at the objective's cost and the step
+        was refused as worse: 0.8 % above the optimum), and asking exactly what q keeps (a ratchet: a
+        motion could never come closer than its first accepted point, and its minima, accepted down to
+        DI_thred + ACCEPT_MINIMA margins, were pushed up to the samples' level).
         """
         self.rows = list(rows)
         self.row_levels = np.full(len(self.rows), self.level)
@@ -236,11 +232,7 @@ class JointSpaceProblem:
             d = self._row_distances(q)[0]
             lowered = (self.accepted - self.accepted_minima) * np.array([r in minima for r in self.rows])
             give = _ROW_GIVE * self.margin
-            accepted = self.accepted - lowered
-            kept = np.clip(d - give, accepted, self.level - lowered)
-            # A row below the accepted level is pushed a quarter margin beyond it: pushed exactly to it, the
-            # solve lands on the boundary, round-off leaves it a hair below, and the start is never restored.
-            self.row_levels = np.where(d < accepted, accepted + give, kept)
+            self.row_levels = np.clip(d - give, self.accepted - lowered, self.level - lowered)
 
     def _clearance(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         d, J = self._row_distances(q)
