@@ -70,6 +70,8 @@ _FK_TOL = 1e-9
 _MIN_RADIUS = 1e-3
 #: Rejected steps in a row from a clear point that end the constrained refinement.
 _MAX_REJECTED = 3
+#: How far below the accepted level [m] a motion still counts as keeping it (SLSQP's round-off).
+_ROUND_OFF = 1e-6
 #: Steps of the search for a pair's true minimum between the samples (:func:`_pair_minima`).
 _MINIMUM_STEPS = 4
 #: Rounds a constrained refinement may spend getting clear from a colliding start (each solve there carries
@@ -305,7 +307,9 @@ def refine_target(
     prob = JointSpaceProblem(ws, objective, kind, margin)
     q0 = np.asarray(q0, dtype=float).copy()
     fine = 4 * (settings.constraint_samples - 1) + 1
-    level = prob.accepted
+    # Round-off's room: the solves push a colliding start out to the accepted level itself, and land a hair
+    # below it (a start so never got clear, and a repair never certified: scene C, viapoint_canopy_backwall).
+    level = prob.accepted - _ROUND_OFF
     if not clearance:
         q_free = solve(prob, q0, [], settings)
         return evaluate_target(ws, q0 if q_free is None else q_free, objective, kind)
