@@ -159,13 +159,10 @@ def _close_rows(
         # its distance in ``least`` (else a step is accepted whose motion dips below the threshold between
         # samples, and the certificate refuses it) and impose a row there.
         # A minimum at a segment's end sample is searched for too, on its one side: the distance can turn
-        # just before the end (scene A: 1.7 mm below the last sample, at sigma 0.993).
+        # just before the end (scene A: 1.7 mm below the last sample, at sigma 0.993). So is one whose
+        # neighbour is far (not evaluated here; _pair_minima evaluates the bracket's ends itself): on scene
+        # A a pair fell from 126 mm to 86 mm between samples, its neighbour beyond the envelope's reach.
         i_min, c_min = np.nonzero(minimum)
-        last = len(sig) - 1
-        inner = np.isfinite(d[np.maximum(i_min - 1, 0), c_min]) & np.isfinite(
-            d[np.minimum(i_min + 1, last), c_min]
-        )
-        i_min, c_min = i_min[inner], c_min[inner]
         if i_min.size:
             sig_star, d_star = _pair_minima(ws, seg, q, sig, d, i_min, c_min)
             least = min(least, float(d_star.min()) + slack)
