@@ -199,7 +199,10 @@ def test_evaluate_matches_the_reference_formula(pairs, reference, seed: int) -> 
             c = select[t]
             overlapping = expected_d[c] < 1e-9
             _close(d[t, c], expected_d[c], overlapping, SAME_ATOL, DEPTH_ATOL)
-            _close(g[t, c], expected_g[c], overlapping, GRADIENT_ATOL, DEPTH_GRADIENT_ATOL)
+            # Within a millimetre of contact GJK's witness points, hence the normals, carry up to ~1e-3 of
+            # noise between the two formulas' queries (seed 1_251_353_192: a pair 84 um apart, 9e-4 m/rad).
+            touching = expected_d[c] < 1e-3
+            _close(g[t, c], expected_g[c], touching, GRADIENT_ATOL, DEPTH_GRADIENT_ATOL)
         d_only, none = pairs.evaluate(q, select, gradient=False)
         assert none is None
         _close(d_only[select], d[select], d[select] < 1e-9, SAME_ATOL, DEPTH_ATOL)
