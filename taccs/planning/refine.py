@@ -35,14 +35,7 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2, N_JOINTS
 from taccs.kinematics.pose import frame2_params
-from taccs.planning.joint_space import (
-    ACCEPT_MINIMA,
-    ACCEPT_SAMPLES,
-    JointSpaceProblem,
-    full_angle_range,
-    segment_configs,
-    solve,
-)
+from taccs.planning.joint_space import JointSpaceProblem, full_angle_range, segment_configs, solve
 from taccs.planning.objectives import f_b1, f_s
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
@@ -323,7 +316,7 @@ def refine_target(
     # as much there stalled the refinement where a pair's distance has a kink (each step along the boundary
     # moves the kink's minimum to where no row yet holds it, a little below the rows), 2-3 mm (0.8 % of F)
     # above scene C's optimum; asking only the threshold left the certificate no room to prove them.
-    slack = (ACCEPT_SAMPLES - ACCEPT_MINIMA) * margin
+    slack = prob.accepted - prob.accepted_minima
     rows, least, minima = _close_rows(ws, q0, fine, settings.activation, also, slack)
     rows |= extra_rows or set()
     if hint is not None:
