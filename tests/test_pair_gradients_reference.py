@@ -200,7 +200,9 @@ def test_evaluate_matches_the_reference_formula(pairs, reference, seed: int) -> 
             expected_d, expected_g = reference.gradients(q[t])
             c = select[t]
             overlapping = expected_d[c] < 1e-9
-            _close(d[t, c], expected_d[c], overlapping, SAME_ATOL, DEPTH_ATOL)
+            far = expected_d[c] >= 1e-3  # nearer, GJK's queries differ by up to ~1e-8 m (seed 33180)
+            np.testing.assert_allclose(d[t, c][far], expected_d[c][far], rtol=0.0, atol=SAME_ATOL)
+            _close(d[t, c][~far], expected_d[c][~far], overlapping[~far], NEAR_CONTACT_ATOL, DEPTH_ATOL)
             # Within a millimetre of contact GJK's witness points, hence the normals, carry up to ~1e-3 of
             # noise between the two formulas' queries (seed 1_251_353_192: a pair 84 um apart, 9e-4 m/rad).
             touching = expected_d[c] < 1e-3
