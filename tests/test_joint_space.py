@@ -132,3 +132,23 @@ def test_rows_ask_for_the_margin_or_a_little_less_than_the_start_keeps_but_what_
         # The inequality's value at the start: > 0 where the row may come closer, < 0 where it is pushed.
         value = prob._clearance(q)[0][0]
         assert (value > 0) == (asks < above), (above, at_minimum, value)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_segment_configs_follow_the_two_straight_segments(seed: int) -> None:
+    """Segment 0 moves arm 1 alone from the start, segment 1 arm 2 alone to the target; they meet at q_mid,
+    and a batch of mixed segments is the samples one by one."""
+    rng = np.random.default_rng(seed)
+    qs, q = rng.uniform(-np.pi, np.pi, (2, 12))
+    sigma = rng.uniform(0.0, 1.0, 9)
+    seg = rng.integers(0, 2, 9)
+    mixed = segment_configs(qs, q, seg, sigma)
+    for k in range(9):
+        np.testing.assert_array_equal(mixed[k], segment_configs(qs, q, int(seg[k]), sigma[k : k + 1])[0])
+    ends = segment_configs(qs, q, np.array([0, 0, 1, 1]), np.array([0.0, 1.0, 0.0, 1.0]))
+    mid = np.concatenate([q[:6], qs[6:]])
+    np.testing.assert_allclose(ends, [qs, mid, mid, q], rtol=0, atol=1e-15)
+    first = segment_configs(qs, q, 0, sigma)
+    np.testing.assert_array_equal(first[:, 6:], np.broadcast_to(qs[6:], (9, 6)))
+    np.testing.assert_allclose(first[:, :6], qs[:6] + sigma[:, None] * (q[:6] - qs[:6]), rtol=0, atol=1e-15)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from taccs.description.joints import ARM1, ARM2, ARMS, N_JOINTS
@@ -25,6 +25,7 @@ from taccs.kinematics.screws import skew
 from taccs.planning.objectives import f_s
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, RefineSettings
+from taccs.trajectory.motion import two_arm_segments
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, EFFORT_FACTOR, VELOCITY_PEAK_FACTOR
 
 __all__ = [
@@ -318,16 +319,15 @@ def _zyx_angles(R: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[NDArray
     return np.array([alpha, beta, gamma]), np.stack([d_alpha, d_beta, d_gamma])
 
 
-def segment_configs(qs: NDArray[np.float64], q: NDArray[np.float64], seg: int, sigma: NDArray) -> NDArray:
-    """Configurations at path parameters sigma (n,) of segment 0 (arm 1 moves) or 1 (arm 2 moves)."""
-    out = np.empty((len(sigma), N_JOINTS))
-    if seg == 0:
-        out[:, ARM1] = qs[ARM1] + sigma[:, None] * (q[ARM1] - qs[ARM1])
-        out[:, ARM2] = qs[ARM2]
-    else:
-        out[:, ARM1] = q[ARM1]
-        out[:, ARM2] = qs[ARM2] + sigma[:, None] * (q[ARM2] - qs[ARM2])
-    return out
+def segment_configs(
+    qs: NDArray[np.float64], q: NDArray[np.float64], seg: ArrayLike, sigma: NDArray
+) -> NDArray:
+    """Configurations at path parameters sigma (n,) of segment ``seg`` (0: arm 1 moves, 1: arm 2 moves; one
+    for all samples, or one per sample (n,)) of the two-arm motion from qs to target q: shape (n, 12)."""
+    (a0, a1), (b0, b1) = two_arm_segments(qs, q)
+    first = (np.broadcast_to(np.asarray(seg), np.shape(sigma)) == 0)[:, None]
+    start, end = np.where(first, a0, b0), np.where(first, a1, b1)
+    return start + np.asarray(sigma, dtype=float)[:, None] * (end - start)
 
 
 class _RowLayout:
@@ -359,12 +359,7 @@ class _RowLayout:
 
     def configs(self, qs: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
         """The distinct (segment, sigma) configurations for target q (12,): shape (k, 12)."""
-        seg0 = (self.seg == 0)[:, None]
-        sigma = self.sigma[:, None]
-        configs = np.empty((len(self.seg), N_JOINTS))
-        configs[:, ARM1] = np.where(seg0, qs[ARM1] + sigma * (q[ARM1] - qs[ARM1]), q[ARM1])
-        configs[:, ARM2] = np.where(seg0, qs[ARM2], qs[ARM2] + sigma * (q[ARM2] - qs[ARM2]))
-        return configs
+        return segment_configs(qs, q, self.seg, self.sigma)
 
 
 def solve(
