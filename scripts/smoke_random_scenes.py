@@ -7,7 +7,7 @@ traceback. The last lines count plans, refusals and crashes, and the slowest run
 reproducible from ``--seed``; ``--keep DIR`` writes their case files there.
 
 It asserts nothing: a reader looks for crashes, refusals of tasks that look feasible, and slow runs (the
-hop rule of ``taccs.planning.direct`` and the enclosed-target refusal of ``taccs.planning.screening`` came
+hop rule of ``taccs.planning.basins`` and the enclosed-target refusal of ``taccs.planning.screening`` came
 from such runs).
 
 Example::

@@ -144,7 +144,7 @@ class SearchSettings:
         max_constrained: at most this many refinements with the clearance constraints per search (they cost
             about 0.1-1 s each; the kinematic ones a few ms).
         hops: perturbation restarts from the best certified target when its clearance constraints are active
-            (:func:`taccs.planning.direct.hopped`, after the rescreen) stop after this many in a row found
+            (:func:`taccs.planning.basins.hopped`, after the rescreen) stop after this many in a row found
             nothing better (and after four times as many in all); 0: none.
         constrained_per_basin: a kinematic optimum whose motion collides is refined again with the clearance
             constraints from up to this many of the starts that lead to it (their constrained optima differ),
@@ -167,7 +167,7 @@ class SearchSettings:
         sweep_starts: after the rescreens, where the clearance still costs something, up to this many
             sampled-clear targets of the certified target's IK branch pairs (with the pairs that meet it
             near a singularity), spread over a fresh screen's box, are refined with the clearance
-            constraints, in rounds while they improve (:func:`taccs.planning.direct.pair_sweep`); 0: none.
+            constraints, in rounds while they improve (:func:`taccs.planning.basins.pair_sweep`); 0: none.
         settled_sweep: the sweep and the hops run also where the first rescreen round agreed with the first
             round (within ``agree``); False: only where some round ended in another basin, or the rescreens
             did not run. Two first rounds that agree have mostly found the basin the sweep and the hops

@@ -418,7 +418,7 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
 def test_constrained_starts_clear_first_and_skip_repeats() -> None:
     """A blocked optimum's constrained refinements: the clear starts by value, then the colliding ones by
     value; a start given twice (a seeded swarm's personal best equal to a screened start) is refined once."""
-    from taccs.planning.direct import _constrained_starts
+    from taccs.planning.certified import _constrained_starts
     from taccs.planning.screening import Start
 
     def start(value: float, k: int) -> Start:
@@ -433,14 +433,15 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
     """Wider screens run only when the certified value is above the least kinematic optimum; each screens
     ``rescreen_samples`` poses with the caller's objective kind, the best target is kept, and another round
     follows while a round's target differs from the best so far (at most ``rescreens`` rounds)."""
-    from taccs.planning import direct
+    from taccs.planning import basins
+    from taccs.planning.certified import Found
     from taccs.planning.refine import Refined
     from taccs.planning.screening import Screen, Start
     from taccs.settings import PlannerConfig
 
-    def found(value: float, kinematic: float) -> direct.Found:
+    def found(value: float, kinematic: float) -> Found:
         r = Refined(np.zeros(12), np.ones(2), value, True)
-        return direct.Found(r, object(), kinematic)
+        return Found(r, object(), kinematic)
 
     calls = []
     rounds: list[float] = []
@@ -449,33 +450,33 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
         calls.append((search.samples, search.max_samples, kind))
         return Screen([Start(np.zeros(12), 1.0, (0, 0), np.zeros(6))], search.samples, 1, 1)
 
-    monkeypatch.setattr(direct, "screen_starts", fake_screen)
-    monkeypatch.setattr(direct, "certified_best", lambda *a, **k: found(rounds.pop(0), 3.0))
+    monkeypatch.setattr(basins, "screen_starts", fake_screen)
+    monkeypatch.setattr(basins, "certified_best", lambda *a, **k: found(rounds.pop(0), 3.0))
     config = PlannerConfig()
     free = found(4.0, 4.0)  # the clearance costs nothing
-    assert direct.rescreened(None, config, free, np.random.default_rng(0)) == (free, [])
+    assert basins.rescreened(None, config, free, np.random.default_rng(0)) == (free, [])
     assert calls == []
     blocked = found(5.0, 4.0)
     rounds[:] = [4.5, 4.5002]  # the second round agrees with the first (within 0.1 %): no third
-    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0), kind="eq11")
+    best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0), kind="eq11")
     wide = config.search.rescreen_samples
     assert calls == [(wide, max(wide, config.search.max_samples), "eq11")] * 2
     assert [s.n_poses for s in screens] == [wide, wide]
     assert best.target.value == 4.5 and best.kinematic == 3.0  # the best target, the least kinematic value
     assert not best.settled  # the first rescreen round ended elsewhere (4.5 against 5.0)
     rounds[:] = [5.0002]  # the first rescreen round agrees with the search's first round: settled
-    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(screens) == 1 and best.target.value == 5.0 and best.settled
     calls.clear()
     rounds[:] = [4.5, 4.2, 4.9, 4.0]  # never agree: ``rescreens`` rounds
-    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(calls) == len(screens) == config.search.rescreens and best.target.value == 4.2
     assert not best.settled
     rounds[:] = [4.5, 4.2, 4.2001]  # the second round ended elsewhere, the third agreed: not settled
-    best, screens = direct.rescreened(None, config, blocked, np.random.default_rng(0))
+    best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(screens) == 3 and best.target.value == 4.2 and not best.settled
     off = config.replace(search=dataclasses.replace(config.search, rescreen_samples=0))
-    assert direct.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, [])
+    assert basins.rescreened(None, off, blocked, np.random.default_rng(0)) == (blocked, [])
 
 
 def test_pair_starts_are_clear_spread_and_of_the_given_pairs(case1_ws) -> None:  # noqa: ANN001
@@ -504,7 +505,7 @@ def test_near_pairs_meet_at_the_elbow_singularity() -> None:
     """At scene C's optimum arm 2's elbow is straight (J3 = 0), where its IK slots 2 and 6 meet: both pairs
     count as the target's own, its own pair first."""
     from taccs.case import load_case
-    from taccs.planning.direct import near_pairs
+    from taccs.planning.basins import near_pairs
     from taccs.planning.refine import branch_of
 
     case = load_case("sceneC_under_shelf")
@@ -522,8 +523,9 @@ def test_pair_sweep_leaves_a_basin_the_screens_starts_end_in() -> None:
     lowest starts missed; the sweep returns a certified target there. Where the clearance costs nothing, or
     with ``sweep_starts`` 0, it returns its input."""
     from taccs.case import load_case
+    from taccs.planning.basins import pair_sweep
     from taccs.planning.certification import certify_target
-    from taccs.planning.direct import Found, pair_sweep
+    from taccs.planning.certified import Found
     from taccs.planning.refine import evaluate_target
 
     case = load_case("sceneC_under_shelf")
@@ -554,7 +556,7 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     clearance there; a repair asking for twice the refinement's margin ended 1.3-1.7 % above it)."""
     from taccs.case import load_case
     from taccs.planning.certification import certify_target
-    from taccs.planning.direct import _certify_or_repair
+    from taccs.planning.certified import certify_or_repair
     from taccs.planning.refine import evaluate_target
 
     case = load_case("sceneC_under_shelf")
@@ -566,7 +568,7 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     )  # fmt: skip
     r = evaluate_target(ws, q, config.objective)
     assert not certify_target(ws, q, r.times, config.certification).ok
-    cert, repaired = _certify_or_repair(ws, config, r, "eq8")
+    cert, repaired = certify_or_repair(ws, config, r, "eq8")
     reference = _best_known("sceneC_under_shelf") or 10.5859
     assert cert.ok and 2.0 * repaired.value <= reference * 1.003  # F = 2 f_s with w1 = w2 = 1/2
 
@@ -574,16 +576,17 @@ def test_a_repair_asks_for_little_margin_first() -> None:
 def test_layer1_search_sweeps_and_hops_only_where_the_rounds_never_agreed() -> None:
     """The bi-layer's layer-1 search skips the pair sweep and the hops on a target the first rescreen round
     agreed with (``settled_sweep`` False); the other searches, and an unsettled target, keep them."""
-    from taccs.planning import direct
+    from taccs.planning import basins
+    from taccs.planning.certified import Found
     from taccs.planning.refine import Refined
     from taccs.settings import PlannerConfig
 
     config = PlannerConfig()
     layer1 = config.replace(search=config.layer1_search)
     assert not config.layer1_search.settled_sweep and config.polish_search.settled_sweep
-    settled = direct.Found(Refined(np.zeros(12), np.ones(2), 5.0, True), object(), 4.0, True, settled=True)
+    settled = Found(Refined(np.zeros(12), np.ones(2), 5.0, True), object(), 4.0, True, settled=True)
     # The workspace is never touched: both return before searching.
-    assert direct.pair_sweep(None, layer1, settled, np.random.default_rng(0)) is settled
-    assert direct.hopped(None, layer1, settled, np.random.default_rng(0)) is settled
-    assert direct._settled(layer1, settled) and not direct._settled(layer1, settled._replace(settled=False))
-    assert not direct._settled(config.replace(search=config.polish_search), settled)
+    assert basins.pair_sweep(None, layer1, settled, np.random.default_rng(0)) is settled
+    assert basins.hopped(None, layer1, settled, np.random.default_rng(0)) is settled
+    assert basins._settled(layer1, settled) and not basins._settled(layer1, settled._replace(settled=False))
+    assert not basins._settled(config.replace(search=config.polish_search), settled)

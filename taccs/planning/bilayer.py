@@ -15,7 +15,7 @@
 
 With ``PlannerConfig.polish`` (a deviation from Algorithm A2, on by default) layer 1's personal bests and the
 screen's starts for Eq. 11 are refined in joint space under the full motion constraints (the default method's
-search, :func:`taccs.planning.direct.search_targets`, with ``PlannerConfig.layer1_search``: wider screens
+search, :func:`taccs.planning.basins.search_targets`, with ``PlannerConfig.layer1_search``: wider screens
 while their rounds disagree where the clearance costs something, as it does at case 1's Eq. 11 optimum; the
 pair sweep and the hops only where the rounds never agreed), the best certified one is the layer-1
 result (so the judgement is part of the refinement), and layer 2's times are replaced by the closed-form
@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2, ARMS
 from taccs.errors import PlanningError
+from taccs.planning.basins import search_targets
 from taccs.planning.certification import certify_target
-from taccs.planning.direct import search_targets
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
 from taccs.planning.pso import pso_minimize

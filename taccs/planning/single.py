@@ -18,7 +18,7 @@ point at all (random times mostly break the velocity limits). The PSO's result i
 whole motion. With ``PlannerConfig.polish`` (a deviation from
 Algorithm A1, on by default) the swarm's personal bests and the screen's starts
 (:func:`taccs.planning.screening.screen_starts`) are refined in joint space, and the best certified result is
-returned if it beats the PSO's (:func:`taccs.planning.direct.search_targets`, the default method's search:
+returned if it beats the PSO's (:func:`taccs.planning.basins.search_targets`, the default method's search:
 where the clearance costs something, wider screens, the pair sweep and hops): a swarm of 10 particles often
 ends in the basin of another IK branch pair than the optimum's.
 """
@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
+from taccs.planning.basins import search_targets
 from taccs.planning.certification import certify_target
-from taccs.planning.direct import search_targets
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
