@@ -32,8 +32,9 @@ import taccs  # noqa: E402
 from taccs.collision.reference import exact_distance_batch  # noqa: E402
 from taccs.data import CONFIGS_DIR  # noqa: E402
 from taccs.errors import PlanningError  # noqa: E402
-from taccs.planning import screening as sc  # noqa: E402
 from taccs.planning.api import plan_problem  # noqa: E402
+from taccs.planning.branches import branch_table, combo_values, sample_poses  # noqa: E402
+from taccs.planning.sampled_clearance import sampled_clear, target_clear  # noqa: E402
 from taccs.planning.workspace import Workspace  # noqa: E402
 
 SCENES = (
@@ -49,17 +50,17 @@ SCENES = (
 def show_blocked(ws: Workspace, n: int) -> None:
     """Targets clear at the target and hand-over, and how many have sampled-clear straight motions."""
     p = ws.problem
-    poses = sc.sample_poses(p.bounds, n, np.random.default_rng(0))
-    table = sc.branch_table(ws, poses)
-    values = sc.combo_values(ws, table, taccs.settings.ObjectiveSettings()).reshape(n, -1)
+    poses = sample_poses(p.bounds, n, np.random.default_rng(0))
+    table = branch_table(ws, poses)
+    values = combo_values(ws, table, taccs.settings.ObjectiveSettings()).reshape(n, -1)
     rows, cols = np.nonzero(np.isfinite(values))
     q = table.targets(rows, cols // 8, cols % 8)
-    q = q[sc.target_clear(ws, q)]
+    q = q[target_clear(ws, q)]
     q = q[ws.reference.distance_batch(q).distance >= p.clearance_threshold]
     mid = q.copy()
     mid[:, 6:] = p.q_start[6:]
     q = q[ws.reference.distance_batch(mid).distance >= p.clearance_threshold]
-    free = sc.sampled_clear(ws, q, 17) if len(q) else np.zeros(0, bool)
+    free = sampled_clear(ws, q, 17) if len(q) else np.zeros(0, bool)
     print(
         f"  {n} poses, {len(rows)} reachable targets, {len(q)} clear at target and hand-over, "
         f"{int(free.sum())} with sampled-clear straight motions (17 samples per segment)"

@@ -20,10 +20,10 @@ from hypothesis import strategies as st
 
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
+from taccs.planning.branches import best_clear_combos, branch_table, combo_values, sample_poses
 from taccs.planning.certification import certify_path
 from taccs.planning.objectives import f_b1, f_b2, f_s
 from taccs.planning.sampled_clearance import target_clear
-from taccs.planning.screening import best_clear_combos, branch_table, combo_values, sample_poses
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig

@@ -296,17 +296,18 @@ def test_auto_searches_via_points_and_returns_the_better_when_straight_is_poor(
     # A default method that found only a poor straight motion (a target whose straight motion is free but
     # about 60 % above the optimum, clearance cost 60 %): "auto" searches the via-points and returns the
     # better motion, with the straight F beside it.
-    from taccs.planning import screening as sc
+    from taccs.planning.branches import N_ARM_BRANCHES, branch_table, combo_values, sample_poses
     from taccs.planning.certification import certify_motion
+    from taccs.planning.sampled_clearance import sampled_clear
     from taccs.planning.viapoints import planner
     from taccs.planning.viapoints.timing import objective_f, path_f, phase_vertices, timed_motion
 
     cfg, p = _config(case1), case1.problem
-    poses = sc.sample_poses(p.bounds, 64, np.random.default_rng(5))
-    table = sc.branch_table(case1_ws, poses)
-    rows, cols = np.nonzero(np.isfinite(sc.combo_values(case1_ws, table, cfg.objective).reshape(64, -1)))
-    q = table.targets(rows, cols // sc.N_ARM_BRANCHES, cols % sc.N_ARM_BRANCHES)
-    q = q[sc.sampled_clear(case1_ws, q, 17)]
+    poses = sample_poses(p.bounds, 64, np.random.default_rng(5))
+    table = branch_table(case1_ws, poses)
+    rows, cols = np.nonzero(np.isfinite(combo_values(case1_ws, table, cfg.objective).reshape(64, -1)))
+    q = table.targets(rows, cols // N_ARM_BRANCHES, cols % N_ARM_BRANCHES)
+    q = q[sampled_clear(case1_ws, q, 17)]
     f = np.array([path_f(phase_vertices(p.q_start, qt), p.v_max, p.a_max) for qt in q])
     worst = q[np.argmin(np.abs(f - 15.0))]
     motion = timed_motion(case1_ws, phase_vertices(p.q_start, worst))

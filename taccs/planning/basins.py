@@ -20,10 +20,11 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2
 from taccs.kinematics.pose import frame2_params
+from taccs.planning.branches import branch_table
 from taccs.planning.certification import MotionCertificate
 from taccs.planning.certified import PUSH_DEPTH, Found, certified_best, certify_or_repair
 from taccs.planning.refine import Refined, branch_of, motion_clearance, refine_target
-from taccs.planning.screening import Screen, Start, branch_table, pair_starts, screen_starts
+from taccs.planning.screening import Screen, Start, pair_starts, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 

@@ -3,7 +3,7 @@
 * **Layer 1** (A2 lines 1-28): a PSO over the six frame-2 variables minimising f_b1 (Eq. 11, the norm of the
   12 target angles). A particle stands for the best of its pose's IK branch pairs that has both IKs in the
   joint ranges, fits T_max at the fastest times, and keeps DI >= DI_thred at the target configuration
-  (:func:`taccs.planning.screening.best_clear_combos` with
+  (:func:`taccs.planning.branches.best_clear_combos` with
   :func:`~taccs.planning.sampled_clearance.target_clear`).
 * **Global judgement** (A2 lines 29-33): the clearance along both motions is certified
   (:func:`taccs.planning.certification.certify_motion`); if it fails, the solution's branch pair near its pose
@@ -33,20 +33,14 @@ from numpy.typing import NDArray
 from taccs.description.joints import ARM1, ARM2, ARMS
 from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
+from taccs.planning.branches import N_ARM_BRANCHES, best_clear_combos, branch_table, combo_values
 from taccs.planning.certification import certify_target
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
 from taccs.planning.sampled_clearance import target_clear
-from taccs.planning.screening import (
-    N_ARM_BRANCHES,
-    Start,
-    best_clear_combos,
-    branch_table,
-    combo_values,
-    screen_starts,
-)
+from taccs.planning.screening import Start, screen_starts
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig

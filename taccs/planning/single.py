@@ -4,7 +4,7 @@ Variables (8): the six frame-2 variables of Eq. 2 in the problem's bounds, and T
 [``PlannerConfig.single_t_lower``, T_max]. Objective: f_s of Eq. 8. A particle stands for the best of the up
 to 64 IK branch pairs of its pose that meets every constraint of Eq. 10 (the cheap ones for all pairs at once,
 the clearance along the motion at the screen's samples in increasing objective order:
-:func:`taccs.planning.screening.best_clear_combos`):
+:func:`taccs.planning.branches.best_clear_combos`):
 
 * both IKs exist and the target is in the joint ranges D (the path is a straight segment, so the ends
 suffice);
@@ -33,18 +33,13 @@ from numpy.typing import NDArray
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
+from taccs.planning.branches import N_ARM_BRANCHES, best_clear_combos, branch_table
 from taccs.planning.certification import certify_target
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
 from taccs.planning.sampled_clearance import sampled_clear
-from taccs.planning.screening import (
-    N_ARM_BRANCHES,
-    Start,
-    best_clear_combos,
-    branch_table,
-    screen_starts,
-)
+from taccs.planning.screening import Start, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, LIMIT_RTOL, VELOCITY_PEAK_FACTOR

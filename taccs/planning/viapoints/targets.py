@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taccs.description.joints import ARM2
-from taccs.planning.screening import N_ARM_BRANCHES, branch_table, combo_values, sample_poses
+from taccs.planning.branches import N_ARM_BRANCHES, branch_table, combo_values, sample_poses
 from taccs.planning.viapoints.timing import path_f, phase_vertices
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
