@@ -307,7 +307,8 @@ def refine_target(
     # come within ``activation`` of the threshold at the current point's motion samples (and at the
     # kinematic optimum ``hint``, which shows where they bind), kept from round to round. A step is taken
     # only if it keeps (or, from an infeasible start, improves) the exact clearance at the fine samples and
-    # does not raise the objective; otherwise the trust region shrinks. SLSQP alone would jump across
+    # does not raise the objective; otherwise the trust region shrinks (unless the step came close where
+    # no row held it yet: then it is solved again with those rows). SLSQP alone would jump across
     # obstacles that no row yet describes, since the problem is nearly linear.
     # The extra rows' samples count for the clearance of every step (else a start that is clear at the even
     # samples but not there would be "clear" already, and a repair would never move).
@@ -335,6 +336,12 @@ def refine_target(
             radius *= 0.5
             continue
         new_rows, new_least, new_minima = _close_rows(ws, q_new, fine, settings.activation, also, slack)
+        # A step that comes close where no row held the clearance yet was rejected for want of those rows,
+        # which says nothing of a local minimum: the same step is solved again with them, the radius kept.
+        # Counting it as a rejection stalled starts where they began (three halvings, each step colliding
+        # between the last one's rows): of 9 starts on one face of scene C's box, 1 reached the bi-layer's
+        # Eq. 11 optimum that way, 4 this way.
+        unseen = not (new_rows <= rows and new_minima <= minima)
         rows |= new_rows
         minima |= new_minima
         new_value = evaluate_target(ws, q_new, objective, kind).value
@@ -349,7 +356,7 @@ def refine_target(
             if moved > 0.5 * radius:
                 radius = min(2.0 * radius, np.pi)
             rejected = 0
-        else:
+        elif not unseen:
             radius *= 0.5
             rejected += 1
             # From a clear point a few rejected steps in a row mean a local minimum (up to the rows).
