@@ -550,6 +550,43 @@ def test_pair_sweep_leaves_a_basin_the_screens_starts_end_in() -> None:
     assert pair_sweep(ws, off, found, np.random.default_rng(0)) is found
 
 
+@pytest.mark.parametrize("unseen", [True, False])
+def test_a_step_refused_for_want_of_rows_is_solved_again(case1_ws, monkeypatch, unseen: bool) -> None:  # noqa: ANN001
+    """Three refused steps in a row from a clear point end the refinement (a local minimum, up to the rows),
+    unless they came close where no row held the clearance yet: then each is solved again with those rows
+    and the fourth step, clear and lower, is taken. Scripted solves and distances; value = q[0]."""
+    from taccs.planning import refine
+    from taccs.settings import ObjectiveSettings, RefineSettings
+
+    level = case1_ws.problem.clearance_threshold + 0.001  # above the accepted level (DI_thred + margin/2)
+    # Start q0 (value 5); three steps to 4.9, 4.8, 4.7 that collide between the rows; a clear one to 4.0.
+    steps = [np.full(12, v) for v in (4.9, 4.8, 4.7, 4.0, 4.0)]
+    least = {5.0: level, 4.9: 0.04, 4.8: 0.04, 4.7: 0.04, 4.0: level}
+    solves = []
+
+    def solve(prob, q, rows, settings, radius=np.inf, minima=frozenset()):  # noqa: ANN001, ANN202
+        solves.append(len(rows))
+        return steps[min(len(solves) - 1, len(steps) - 1)].copy()
+
+    def close_rows(ws, q, n, reach, also=frozenset(), slack=0.0):  # noqa: ANN001, ANN202
+        v = round(float(q[0]), 6)
+        # A refused step's close rows: new ones (unseen) or the start's one again.
+        rows = {(0, v, 1)} if unseen else {(0, 5.0, 1)}
+        return rows, least[v], set()
+
+    def evaluate(ws, q, objective, kind="eq8"):  # noqa: ANN001, ANN202
+        return refine.Refined(q=q, times=np.ones(2), value=float(q[0]), ok=True)
+
+    monkeypatch.setattr(refine, "solve", solve)
+    monkeypatch.setattr(refine, "_close_rows", close_rows)
+    monkeypatch.setattr(refine, "evaluate_target", evaluate)
+    r = refine.refine_target(case1_ws, np.full(12, 5.0), ObjectiveSettings(), RefineSettings(), margin=0.001)
+    if unseen:
+        assert r.value == pytest.approx(4.0) and solves[:4] == [1, 2, 3, 4]  # each retry holds one row more
+    else:
+        assert r.value == pytest.approx(5.0) and len(solves) == 3  # three refusals: a minimum up to the rows
+
+
 def test_a_repair_asks_for_little_margin_first() -> None:
     """A refined scene C target whose certificate fails 0.4 mm below the threshold between samples: the
     repair certifies it within 0.3 % of the best known (the objective pays about 0.3 % per millimetre of
