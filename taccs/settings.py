@@ -170,8 +170,8 @@ class SearchSettings:
             constraints, in rounds while they improve (:func:`taccs.planning.basins.pair_sweep`); 0: none.
         settled_sweep: the sweep and the hops run also where the first rescreen round agreed with the first
             round (within ``agree``); False: only where some round ended in another basin, or the rescreens
-            did not run. Two first rounds that agree have mostly found the basin the sweep and the hops
-            would (the bi-layer's layer 1: :attr:`PlannerConfig.layer1_search`).
+            did not run: faster, and two first rounds that agree have mostly found the basin the sweep and
+            the hops would, but not always (:attr:`PlannerConfig.layer1_search`).
         diagnose: when the screen finds no start, sample reachable targets for their clearance at the target
             itself, so that the failure tells an enclosed task pose from blocked motions (about 0.3 s);
             False for a caller that discards the failure (the via-point method's straight attempt).
@@ -433,11 +433,12 @@ class PlannerConfig:
         viapoints: motions through via-points (method ``"viapoints"``).
         polish_search: the budget of that refinement (fewer constrained refinements and hops than the
             default method's ``search``: the paper's methods already spent time in their swarms); single's.
-        layer1_search: the bi-layer's (Eq. 11): ``polish_search`` whose pair sweep and hops run only where a
-            rescreen round ended in another basin than the first round (``settled_sweep`` False). On cases
-            1-2 and scenes A-B (44 runs) the sweep and the hops never changed f_b1 by more than 0.005 % and
-            cost about 40 % of the time (the first two rounds agree on 8 of 10 case-1 seeds); on scene C,
-            whose rounds disagree, the sweep reaches 2.95 from 3.01.
+        layer1_search: the bi-layer's (Eq. 11), by default the same budget as ``polish_search``. With
+            ``settled_sweep`` False (sessions 7-8's default) its pair sweep and hops run only where a
+            rescreen round ended in another basin than the first round: on cases 1-2 and scenes A-B the sweep
+            and the hops never changed f_b1 by more than 0.005 % and cost 40-60 % of case 1's time, but on
+            scene C half the seeds then stayed at 3.0016 (+2.3 %), their first two rounds agreeing there
+            (15 of 30 at c644193); with the sweep, seeds 0 and 4 of them reach the optimum 2.9358.
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -456,9 +457,7 @@ class PlannerConfig:
         default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
     )
     layer1_search: SearchSettings = field(
-        default_factory=lambda: SearchSettings(
-            max_constrained=6, constrained_per_basin=3, hops=3, pushes=2, settled_sweep=False
-        )
+        default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
     )
     polish: bool = True
     max_restarts: int = 5

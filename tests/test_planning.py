@@ -610,17 +610,19 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     assert cert.ok and 2.0 * repaired.value <= reference * 1.003  # F = 2 f_s with w1 = w2 = 1/2
 
 
-def test_layer1_search_sweeps_and_hops_only_where_the_rounds_never_agreed() -> None:
-    """The bi-layer's layer-1 search skips the pair sweep and the hops on a target the first rescreen round
-    agreed with (``settled_sweep`` False); the other searches, and an unsettled target, keep them."""
+def test_settled_sweep_false_sweeps_and_hops_only_where_the_rounds_never_agreed() -> None:
+    """A search with ``settled_sweep`` False (by default none: the bi-layer's layer 1 had it in sessions 7-8)
+    skips the pair sweep and the hops on a target the first rescreen round agreed with; the other searches,
+    and an unsettled target, keep them."""
     from taccs.planning import basins
     from taccs.planning.certified import Found
     from taccs.planning.refine import Refined
     from taccs.settings import PlannerConfig
 
     config = PlannerConfig()
+    assert config.layer1_search.settled_sweep and config.polish_search.settled_sweep  # the defaults
+    config = config.replace(layer1_search=dataclasses.replace(config.layer1_search, settled_sweep=False))
     layer1 = config.replace(search=config.layer1_search)
-    assert not config.layer1_search.settled_sweep and config.polish_search.settled_sweep
     settled = Found(Refined(np.zeros(12), np.ones(2), 5.0, True), object(), 4.0, True, settled=True)
     # The workspace is never touched: both return before searching.
     assert basins.pair_sweep(None, layer1, settled, np.random.default_rng(0)) is settled

@@ -16,8 +16,8 @@
 With ``PlannerConfig.polish`` (a deviation from Algorithm A2, on by default) layer 1's personal bests and the
 screen's starts for Eq. 11 are refined in joint space under the full motion constraints (the default method's
 search, :func:`taccs.planning.basins.search_targets`, with ``PlannerConfig.layer1_search``: wider screens
-while their rounds disagree where the clearance costs something, as it does at case 1's Eq. 11 optimum; the
-pair sweep and the hops only where the rounds never agreed), the best certified one is the layer-1
+while their rounds disagree where the clearance costs something, as it does at case 1's Eq. 11 optimum, then
+the pair sweep and the hops), the best certified one is the layer-1
 result (so the judgement is part of the refinement), and layer 2's times are replaced by the closed-form
 optimum (:func:`taccs.planning.timing.best_times`) when it is lower. Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
