@@ -134,7 +134,10 @@ def run_dask(
     """Run ``tasks`` on a Dask distributed client; a KilledWorker becomes the run's failure."""
     import distributed
 
-    futures = {client.submit(execute, t, run_fn, pure=False): t for t in tasks}
+    # Runs start in the spec's order (a later one has a lower priority), as on the process pool: a worker
+    # death fails every run queued on that worker, so a run that kills its worker must not be taken before
+    # the healthy runs queued beside it (test_dask_local_cluster_worker_death failed once that way).
+    futures = {client.submit(execute, t, run_fn, pure=False, priority=-k): t for k, t in enumerate(tasks)}
     try:
         for fut in distributed.as_completed(futures):
             task = futures[fut]
