@@ -420,6 +420,11 @@ def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
     return MappingProxyType(out)
 
 
+def _paper_methods_search() -> SearchSettings:
+    """The default search budget of the paper methods' refinements (``polish_search``, ``layer1_search``)."""
+    return SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """Everything a planner needs beyond the problem: PSO layers, objective, search, refinement, certificate.
@@ -453,12 +458,8 @@ class PlannerConfig:
     refine: RefineSettings = field(default_factory=RefineSettings)
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
-    polish_search: SearchSettings = field(
-        default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
-    )
-    layer1_search: SearchSettings = field(
-        default_factory=lambda: SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
-    )
+    polish_search: SearchSettings = field(default_factory=_paper_methods_search)
+    layer1_search: SearchSettings = field(default_factory=_paper_methods_search)
     polish: bool = True
     max_restarts: int = 5
     single_t_lower: float = 0.05
