@@ -7,13 +7,21 @@ frame-2 yaw bounds add the orientation rows) with clearance rows at the pairs cl
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from taccs.case import load_case
-from taccs.planning.joint_space import ACCEPT_MINIMA, ACCEPT_SAMPLES, JointSpaceProblem, segment_configs
+from taccs.planning.joint_space import (
+    ACCEPT_MINIMA,
+    ACCEPT_SAMPLES,
+    JointSpaceProblem,
+    project_arm2,
+    segment_configs,
+)
 from taccs.planning.workspace import Workspace
 
 #: Central differences with this step [rad or s] (Coal's distances carry up to ~1e-8 m of GJK noise, which
@@ -152,3 +160,25 @@ def test_segment_configs_follow_the_two_straight_segments(seed: int) -> None:
     first = segment_configs(qs, q, 0, sigma)
     np.testing.assert_array_equal(first[:, 6:], np.broadcast_to(qs[6:], (9, 6)))
     np.testing.assert_allclose(first[:, :6], qs[:6] + sigma[:, None] * (q[:6] - qs[:6]), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("joint", [6, 9, 11])
+@pytest.mark.parametrize("end", [-np.pi, np.pi])
+def test_projection_keeps_an_arm2_joint_at_its_limit_on_its_own_side(
+    problem: JointSpaceProblem, joint: int, end: float
+) -> None:
+    """An arm-2 joint at -pi (+pi) with limits +-pi comes back from the projection at -pi (+pi), not at the
+    IK's other end of (-pi, pi]: the same configuration, but a motion from the start the other way round
+    (such steps were refused until refinements stalled at their starts on scene C)."""
+    ws = problem.ws
+    rng = np.random.default_rng(joint)
+    q = rng.uniform(-2.5, 2.5, 12)
+    q[joint] = end
+    # The task pose that q reaches, so that q itself is one of arm 2's IK solutions there.
+    T3 = ws.robot.fk(q)[1]
+    lo = np.full(12, -np.pi)
+    problem_at_q = dataclasses.replace(ws.problem, target=T3, joint_lower=lo, joint_upper=-lo)
+    ws_at_q = dataclasses.replace(ws, problem=problem_at_q)
+    out = project_arm2(ws_at_q, q)
+    assert out is not None
+    np.testing.assert_allclose(out, q, rtol=0, atol=1e-9)

@@ -15,7 +15,14 @@ from pinocchio_frames import pin_poses
 from scipy.spatial.transform import Rotation
 
 from taccs.errors import InvalidTransformError, RobotDescriptionError
-from taccs.kinematics.ik import angle_distance, arm_geometry, dedupe_solutions, ik, wrap_angle
+from taccs.kinematics.ik import (
+    angle_distance,
+    arm_geometry,
+    dedupe_solutions,
+    ik,
+    nearest_turn,
+    wrap_angle,
+)
 from taccs.kinematics.pose import frame2_params, frame2_pose
 from taccs.kinematics.robot import Arm, load_robot
 from taccs.kinematics.screws import (
@@ -429,6 +436,29 @@ def test_wrap_angle():
 
 
 # --- TACCS IK (Eqs. 2, 3) -------------------------------------------------------------------------
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    q=st.lists(st.floats(-np.pi, np.pi), min_size=6, max_size=6),
+    ref=st.lists(st.floats(-np.pi, np.pi), min_size=6, max_size=6),
+    width=st.sampled_from([np.pi, 1.5 * np.pi, 2 * np.pi]),
+)
+@example(q=[np.pi] * 6, ref=[-3.0] * 6, width=np.pi)
+def test_nearest_turn_moves_whole_turns_toward_the_reference_within_the_limits(q, ref, width):
+    """The same angles mod 2 pi, within the limits, and none farther from the reference than the equivalent
+    nearest it within the limits (brute force over -2..2 turns); a solution at +pi with limits +-pi comes
+    back at -pi for a reference below 0."""
+    q, ref = np.array(q), np.array(ref)
+    lo, hi = np.full(6, -width), np.full(6, width)
+    out = nearest_turn(q, ref, lo, hi)
+    np.testing.assert_allclose(wrap_angle(out - q), 0.0, atol=1e-12)
+    assert np.all((out >= lo) & (out <= hi))
+    turns = q[None] + 2 * np.pi * np.arange(-2, 3)[:, None]
+    gap = np.where((turns >= lo - 1e-12) & (turns <= hi + 1e-12), np.abs(turns - ref), np.inf)
+    np.testing.assert_allclose(np.abs(out - ref), gap.min(axis=0), atol=1e-12)
+    if np.all(q == np.pi) and width == np.pi:
+        np.testing.assert_array_equal(out, -np.pi)
 
 
 def test_taccs_ik_round_trip(robot):

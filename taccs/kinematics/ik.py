@@ -89,6 +89,20 @@ def angle_distance(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     return d
 
 
+def nearest_turn(q: ArrayLike, reference: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> NDArray[np.float64]:
+    """Angles q (..., n) moved by whole turns to the equivalent nearest ``reference`` (n,) within the joint
+    limits [lower, upper] (n,) [rad]; an angle whose nearest equivalent is outside the limits stays.
+
+    The IK returns angles in (-pi, pi]: with limits of +-pi, a joint at -pi comes back as +pi, the same
+    configuration but a motion from the start that turns the other way round.
+    """
+    q = np.asarray(q, dtype=float)
+    moved = q + 2.0 * np.pi * np.round((np.asarray(reference, dtype=float) - q) / (2.0 * np.pi))
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    inside = (moved >= lo - LIMIT_TOLERANCE) & (moved <= hi + LIMIT_TOLERANCE)
+    return np.where(inside, np.clip(moved, lo, hi), q)
+
+
 def _closest_points(
     p1: NDArray[np.float64], w1: NDArray[np.float64], p2: NDArray[np.float64], w2: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -660,6 +674,7 @@ __all__ = [
     "ik_batch_reference",
     "ik_reference",
     "kernel_params",
+    "nearest_turn",
     "solutions_array",
     "wrap_angle",
 ]

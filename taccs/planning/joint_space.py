@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from taccs.description.joints import ARM1, ARM2, ARMS, N_JOINTS
+from taccs.kinematics.ik import nearest_turn
 from taccs.kinematics.robot import FRAME1, FRAME2, FRAME3
 from taccs.kinematics.screws import skew
 from taccs.planning.objectives import f_s
@@ -391,12 +392,18 @@ def solve(
 
 
 def project_arm2(ws: Workspace, q: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """q with arm 2 re-solved by the analytic IK for arm 1's frame-2 pose (nearest solution), or None."""
-    robot = ws.robot
+    """q with arm 2 re-solved by the analytic IK for arm 1's frame-2 pose (nearest solution), or None.
+
+    The solutions are taken at their turns nearest q (:func:`taccs.kinematics.ik.nearest_turn`): a joint that
+    the solve left at -pi would otherwise come back at +pi, a motion the other way round (on scene C such
+    steps were refused in a row until the refinement stalled at its start).
+    """
+    robot, p = ws.robot, ws.problem
     T2 = robot.arm1.fk(q[ARM1])
-    sols = robot.arm2.ik(robot.arm2_target(T2, ws.problem.target))
+    sols = robot.arm2.ik(robot.arm2_target(T2, p.target))
     if len(sols) == 0:
         return None
+    sols = nearest_turn(sols, q[ARM2], p.joint_lower[ARM2], p.joint_upper[ARM2])
     best = sols[np.argmin(np.abs(sols - q[ARM2]).sum(axis=1))]
     out = q.copy()
     out[ARM2] = best
