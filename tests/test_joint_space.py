@@ -182,3 +182,20 @@ def test_projection_keeps_an_arm2_joint_at_its_limit_on_its_own_side(
     out = project_arm2(ws_at_q, q)
     assert out is not None
     np.testing.assert_allclose(out, q, rtol=0, atol=1e-9)
+
+
+def test_orientation_rows_have_finite_gradients_at_gimbal_lock() -> None:
+    """At beta = +-pi/2, Eq. 2's alpha and gamma are not differentiable (0/0); their gradients are 0 there,
+    never NaN (SLSQP would take a NaN row's step)."""
+    from taccs.planning.joint_space import _zyx_angles
+
+    w = np.random.default_rng(0).normal(size=(6, 3))
+    for beta in (np.pi / 2, -np.pi / 2):
+        c, s = np.cos(beta), np.sin(beta)
+        R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        angles, grads = _zyx_angles(R, w)
+        assert angles[1] == pytest.approx(beta)
+        assert np.all(np.isfinite(grads))
+    # Exactly singular (cos beta = 0 in floating point, as the solve's iterates can be): still finite.
+    R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert np.all(np.isfinite(_zyx_angles(R, w)[1]))

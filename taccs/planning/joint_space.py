@@ -313,11 +313,15 @@ def _zyx_angles(R: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[NDArray
     beta = np.arctan2(-R[2, 0], c)
     gamma = np.arctan2(R[2, 1], R[2, 2])
     dx, dy = dR[:, 0, 0], dR[:, 1, 0]
-    d_alpha = (x * dy - y * dx) / c2
-    dc = (x * dx + y * dy) / c
-    d_beta = (c * -dR[:, 2, 0] + R[2, 0] * dc) / (c2 + R[2, 0] ** 2)
-    d_gamma = (R[2, 2] * dR[:, 2, 1] - R[2, 1] * dR[:, 2, 2]) / (R[2, 1] ** 2 + R[2, 2] ** 2)
-    return np.array([alpha, beta, gamma]), np.stack([d_alpha, d_beta, d_gamma])
+    # At beta = +-pi/2 (gimbal lock) alpha and gamma are not differentiable: 0/0 there. A NaN row would
+    # reach SLSQP (scene C's bi-layer came there), so the undefined gradients are 0 (the row locally flat).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d_alpha = (x * dy - y * dx) / c2
+        dc = (x * dx + y * dy) / c
+        d_beta = (c * -dR[:, 2, 0] + R[2, 0] * dc) / (c2 + R[2, 0] ** 2)
+        d_gamma = (R[2, 2] * dR[:, 2, 1] - R[2, 1] * dR[:, 2, 2]) / (R[2, 1] ** 2 + R[2, 2] ** 2)
+    gradients = np.stack([d_alpha, d_beta, d_gamma])
+    return np.array([alpha, beta, gamma]), np.where(np.isfinite(gradients), gradients, 0.0)
 
 
 def segment_configs(
