@@ -420,9 +420,12 @@ def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
     return MappingProxyType(out)
 
 
-def _paper_methods_search() -> SearchSettings:
-    """The default search budget of the paper methods' refinements (``polish_search``, ``layer1_search``)."""
-    return SearchSettings(max_constrained=6, constrained_per_basin=3, hops=3, pushes=2)
+def _paper_methods_search(**changes: Any) -> SearchSettings:
+    """The default search budget of the paper methods' refinements (``polish_search``, ``layer1_search``),
+    with ``changes``."""
+    return SearchSettings(
+        **{"max_constrained": 6, "constrained_per_basin": 3, "hops": 3, "pushes": 2, **changes}
+    )
 
 
 @dataclass(frozen=True)
@@ -438,12 +441,14 @@ class PlannerConfig:
         viapoints: motions through via-points (method ``"viapoints"``).
         polish_search: the budget of that refinement (fewer constrained refinements and hops than the
             default method's ``search``: the paper's methods already spent time in their swarms); single's.
-        layer1_search: the bi-layer's (Eq. 11), by default the same budget as ``polish_search``. With
-            ``settled_sweep`` False (sessions 7-8's default) its pair sweep and hops run only where a
-            rescreen round ended in another basin than the first round: on cases 1-2 and scenes A-B the sweep
-            and the hops never changed f_b1 by more than 0.005 % and cost 40-60 % of case 1's time, but on
-            scene C half the seeds then stayed at 3.0016 (+2.3 %), their first two rounds agreeing there
-            (15 of 30 at c644193); with the sweep, seeds 0 and 4 of them reach the optimum 2.9358.
+        layer1_search: the bi-layer's (Eq. 11): ``polish_search``'s budget with 12 sweep starts per round
+            instead of 8. On scene C about 1 sweep start in 8 reaches the optimum 2.9358 (the others end
+            at 3.0015-3.08); with 8 a round, 5 of 30 seeds missed it in the rounds before the sweep stopped
+            (at 3.0015, +2.2 %). With ``settled_sweep`` False (sessions 7-8's default) the pair sweep and hops
+            run only where a rescreen round ended in another basin than the first round: on cases 1-2 and
+            scenes A-B the sweep and the hops never changed f_b1 by more than 0.005 % and cost 40-60 % of
+            case 1's time, but on scene C half the seeds then stayed at 3.0016 (+2.3 %), their first two
+            rounds agreeing there.
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
@@ -459,7 +464,7 @@ class PlannerConfig:
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish_search: SearchSettings = field(default_factory=_paper_methods_search)
-    layer1_search: SearchSettings = field(default_factory=_paper_methods_search)
+    layer1_search: SearchSettings = field(default_factory=lambda: _paper_methods_search(sweep_starts=12))
     polish: bool = True
     max_restarts: int = 5
     single_t_lower: float = 0.05

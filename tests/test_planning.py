@@ -587,6 +587,43 @@ def test_a_step_refused_for_want_of_rows_is_solved_again(case1_ws, monkeypatch, 
         assert r.value == pytest.approx(5.0) and len(solves) == 3  # three refusals: a minimum up to the rows
 
 
+@pytest.mark.parametrize(("bound", "ends"), [(np.inf, 3.0), (3.5, 3.999), (3.9995, 3.0)])
+def test_a_refinement_bound_to_end_below_a_value_stops_above_it_when_its_steps_gain_little(
+    case1_ws,
+    monkeypatch,
+    bound: float,
+    ends: float,  # noqa: ANN001
+) -> None:
+    """From 5 (clear) the scripted steps go to 4.0, 3.999 (a gain of 0.025 %, a short move) and 3.0. A
+    refinement that must end below 3.5 stops at 3.999; without a bound, or with one that 3.999 is below, it
+    goes on to 3.0. Scripted solves and distances; value = q[0]."""
+    from taccs.planning import refine
+    from taccs.settings import ObjectiveSettings, RefineSettings
+
+    level = case1_ws.problem.clearance_threshold + 0.001
+    steps = [np.full(12, v) for v in (4.0, 3.999, 3.0, 3.0)]
+    solves = []
+
+    def solve(prob, q, rows, settings, radius=np.inf, minima=frozenset()):  # noqa: ANN001, ANN202
+        solves.append(radius)
+        return steps[min(len(solves) - 1, len(steps) - 1)].copy()
+
+    def close_rows(ws, q, n, reach, also=frozenset(), slack=0.0):  # noqa: ANN001, ANN202
+        return {(0, 0.5, 1)}, level, set()
+
+    def evaluate(ws, q, objective, kind="eq8"):  # noqa: ANN001, ANN202
+        return refine.Refined(q=q, times=np.ones(2), value=float(q[0]), ok=True)
+
+    monkeypatch.setattr(refine, "solve", solve)
+    monkeypatch.setattr(refine, "_close_rows", close_rows)
+    monkeypatch.setattr(refine, "evaluate_target", evaluate)
+    r = refine.refine_target(
+        case1_ws, np.full(12, 5.0), ObjectiveSettings(), RefineSettings(), margin=0.001, bound=bound
+    )
+    assert r.value == pytest.approx(ends)
+    assert len(solves) == (2 if ends > 3.5 else 4)
+
+
 def test_a_repair_asks_for_little_margin_first() -> None:
     """A refined scene C target whose certificate fails 0.4 mm below the threshold between samples: the
     repair certifies it within 0.3 % of the best known (the objective pays about 0.3 % per millimetre of

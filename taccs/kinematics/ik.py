@@ -89,7 +89,9 @@ def angle_distance(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     return d
 
 
-def nearest_turn(q: ArrayLike, reference: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> NDArray[np.float64]:
+def nearest_turn(
+    q: ArrayLike, reference: ArrayLike, lower: ArrayLike, upper: ArrayLike
+) -> NDArray[np.float64]:
     """Angles q (..., n) moved by whole turns to the equivalent nearest ``reference`` (n,) within the joint
     limits [lower, upper] (n,) [rad]; an angle whose nearest equivalent is outside the limits stays.
 

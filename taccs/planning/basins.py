@@ -99,7 +99,14 @@ def _certified_below(
     certificate, if it is certified below ``value``; else None (a hop's or a sweep start's step)."""
     free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
     r = refine_target(
-        ws, q0, config.objective, config.refine, kind=kind, margin=config.search.margin, hint=free.q
+        ws,
+        q0,
+        config.objective,
+        config.refine,
+        kind=kind,
+        margin=config.search.margin,
+        hint=free.q,
+        bound=value,
     )
     if not (r.ok and r.value < value - 1e-12):
         return None

@@ -67,6 +67,9 @@ _MAX_REJECTED = 3
 _ROUND_OFF = 1e-6
 #: Steps of the search for a pair's true minimum between the samples (:func:`_pair_minima`).
 _MINIMUM_STEPS = 4
+#: A constrained refinement that must end below a bound (``refine_target(bound=...)``) stops above it once a
+#: step from a clear point gains less than this fraction of its value (and moves less than half the radius).
+_BOUNDED_GAIN = 1e-3
 #: Rounds a constrained refinement may spend getting clear from a colliding start (each solve there carries
 #: the rows of every overlapping pair; one bi-layer refinement spent 180 s restoring and never got clear).
 _MAX_RESTORING = 10
@@ -271,6 +274,7 @@ def refine_target(
     clearance: bool = True,
     extra_rows: set[tuple[int, float, int]] | None = None,
     hint: NDArray[np.float64] | None = None,
+    bound: float = np.inf,
 ) -> Refined:
     """Refine target q0 (12,) to a local minimum of the objective under every constraint (module docstring).
 
@@ -287,6 +291,11 @@ def refine_target(
             certificate failed).
         hint: a target whose close rows are imposed from the start too (e.g. the kinematic optimum of the
             same start, which shows where the clearance will bind).
+        bound: the value the caller needs the result below (a search's incumbent): the refinement stops above
+            it once a step from a clear point gains less than ``_BOUNDED_GAIN`` of its value while moving
+            less than half the trust radius. The steps it then leaves out gain tenths of a per cent (the
+            rows' levels settling into the margin, a quarter of it per solve): on case 1's bi-layer a third
+            of the solves of the searches' refinements, all of which ended above the incumbent.
 
     Returns:
         :class:`Refined`: with the clearance constraints, the best point whose motion kept the clearance at
@@ -347,11 +356,24 @@ def refine_target(
         new_value = evaluate_target(ws, q_new, objective, kind).value
         feasible_step = new_least >= level and new_value <= value + 1e-12
         restoring = least < level and new_least > least
+        logger.debug(
+            "round %d, radius %.3g: %.7g -> %.7g, least %.4g -> %.4g m, moved %.3g%s",
+            round_,
+            radius,
+            value,
+            new_value,
+            least,
+            new_least,
+            float(np.max(np.abs(q_new - q))),
+            " (new rows)" if unseen else "",
+        )
         if feasible_step or restoring:
             moved = float(np.max(np.abs(q_new - q)))
-            converged = least >= level and value - new_value < settings.ftol_outer and moved < 0.5 * radius
+            small = least >= level and moved < 0.5 * radius
+            converged = small and value - new_value < settings.ftol_outer
+            above = small and new_value > bound and value - new_value < _BOUNDED_GAIN * abs(value)
             q, least, value = q_new, new_least, new_value
-            if converged:
+            if converged or above:
                 break
             if moved > 0.5 * radius:
                 radius = min(2.0 * radius, np.pi)
