@@ -441,16 +441,21 @@ class PlannerConfig:
         viapoints: motions through via-points (method ``"viapoints"``).
         polish_search: the budget of that refinement (fewer constrained refinements and hops than the
             default method's ``search``: the paper's methods already spent time in their swarms); single's.
-        layer1_search: the bi-layer's (Eq. 11): ``polish_search``'s budget with 12 sweep starts per round
-            instead of 8. On scene C about 1 sweep start in 8 reaches the optimum 2.9358 (the others end
-            at 3.0015-3.08); with 8 a round, 5 of 30 seeds missed it in the rounds before the sweep stopped
-            (at 3.0015, +2.2 %). With ``settled_sweep`` False (sessions 7-8's default) the pair sweep and hops
-            run only where a rescreen round ended in another basin than the first round: on cases 1-2 and
-            scenes A-B the sweep and the hops never changed f_b1 by more than 0.005 % and cost 40-60 % of
-            case 1's time, but on scene C half the seeds then stayed at 3.0016 (+2.3 %), their first two
-            rounds agreeing there.
+        layer1_search: the bi-layer's (Eq. 11): ``polish_search``'s budget with ``settled_sweep`` False:
+            the pair sweep and hops run only where a rescreen round ended in another basin than the first
+            round. On cases 1-2 and scenes A-B the sweep and the hops never changed f_b1 by more than
+            0.005 % and cost 40-60 % of case 1's time. On scene C the searches whose first two rounds agree
+            often end at 3.0015 (+2.2 %), and a sweep (1 start in 8 reaches the optimum 2.9358) did not
+            rescue all of them (3 of 26 seeds with 12 starts a round); the start at the Eq. 8 optimum does
+            (``layer1_from_eq8``).
         polish: the paper's methods refine their PSO result (a deviation from Algorithms A1 and A2; False
             returns the PSO's result as the paper does, still certified).
+        layer1_from_eq8: with ``polish``, the bi-layer's refinement also starts from the default method's
+            Eq. 8 optimum (its search, with ``search``; :func:`taccs.planning.direct.eq8_search`). From the
+            start q = 0 of the shipped cases, Eq. 11 is the 2-norm of the target angles and Eq. 8's energy
+            their 1-norm, so the two optima lie on the same piece of the feasible set where obstacles cut it
+            into pieces: on scene C about 1 in 8 of the sweep's starts reaches the Eq. 11 optimum 2.9358,
+            and the Eq. 8 optimum (reached on every seed) reached it on every seed tried.
         max_restarts: bi-layer: times layer 1 is re-run when the global judgement fails.
         single_t_lower: single: lower bound of T_A1 and T_A2 in the PSO's search box [s].
         seeded_swarm: single and bi-layer layer 1: fraction of the swarm started at the screen's best
@@ -464,8 +469,9 @@ class PlannerConfig:
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
     polish_search: SearchSettings = field(default_factory=_paper_methods_search)
-    layer1_search: SearchSettings = field(default_factory=lambda: _paper_methods_search(sweep_starts=12))
+    layer1_search: SearchSettings = field(default_factory=lambda: _paper_methods_search(settled_sweep=False))
     polish: bool = True
+    layer1_from_eq8: bool = True
     max_restarts: int = 5
     single_t_lower: float = 0.05
     seeded_swarm: float = 0.5
@@ -494,6 +500,7 @@ class PlannerConfig:
             "polish_search": dataclasses.asdict(self.polish_search),
             "layer1_search": dataclasses.asdict(self.layer1_search),
             "polish": self.polish,
+            "layer1_from_eq8": self.layer1_from_eq8,
             "max_restarts": self.max_restarts,
             "single_t_lower": self.single_t_lower,
             "seeded_swarm": self.seeded_swarm,
@@ -517,6 +524,7 @@ class PlannerConfig:
             else cls().layer1_search,
             viapoints=ViaPointSettings(**d.get("viapoints", {})),
             polish=bool(d.get("polish", True)),
+            layer1_from_eq8=bool(d.get("layer1_from_eq8", True)),
             max_restarts=int(d.get("max_restarts", 5)),
             single_t_lower=float(d.get("single_t_lower", 0.05)),
             seeded_swarm=float(d.get("seeded_swarm", 0.5)),

@@ -28,7 +28,7 @@ from taccs.planning.screening import Screen, Start, pair_starts, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 
-__all__ = ["hopped", "near_pairs", "pair_sweep", "rescreened", "search_targets"]
+__all__ = ["certified_below", "hopped", "near_pairs", "pair_sweep", "rescreened", "search_targets"]
 
 logger = logging.getLogger(__name__)
 
@@ -84,7 +84,7 @@ def _hop(
         # Restoring from deep in a collision is slow (one hop took 66 s) and rarely leads lower.
         if motion_clearance(ws, q0, config.refine, config.search.margin) < p.clearance_threshold - PUSH_DEPTH:
             continue
-        lower = _certified_below(ws, config, q0, best.value, kind)
+        lower = certified_below(ws, config, q0, best.value, kind)
         if lower is not None:
             logger.debug("hop %d: %.6f -> %.6f", hop, best.value, lower[0].value)
             best, cert = lower
@@ -92,11 +92,12 @@ def _hop(
     return best, cert
 
 
-def _certified_below(
+def certified_below(
     ws: Workspace, config: PlannerConfig, q0: NDArray[np.float64], value: float, kind: str
 ) -> tuple[Refined, MotionCertificate] | None:
     """The refinement from target q0 (kinematic first, its optimum the hint of the constrained one) and its
-    certificate, if it is certified below ``value``; else None (a hop's or a sweep start's step)."""
+    certificate, if it is certified below ``value``; else None (a hop's or a sweep start's step, and the
+    bi-layer's start at the Eq. 8 optimum)."""
     free = refine_target(ws, q0, config.objective, config.refine, kind=kind, clearance=False)
     r = refine_target(
         ws,
@@ -267,7 +268,7 @@ def _sweep_round(
     """The best certified target refined with the clearance from ``starts`` if it is below ``best``, else
     ``best`` itself (the same object) and ``cert``."""
     for start in starts:
-        lower = _certified_below(ws, config, start.q, best.value, kind)
+        lower = certified_below(ws, config, start.q, best.value, kind)
         if lower is not None:
             logger.debug("sweep (branch %s): %.6f -> %.6f", start.branch, best.value, lower[0].value)
             best, cert = lower

@@ -19,7 +19,12 @@ search, :func:`taccs.planning.basins.search_targets`, with ``PlannerConfig.layer
 while their rounds disagree where the clearance costs something, as it does at case 1's Eq. 11 optimum, then
 the pair sweep and the hops), the best certified one is the layer-1
 result (so the judgement is part of the refinement), and layer 2's times are replaced by the closed-form
-optimum (:func:`taccs.planning.timing.best_times`) when it is lower. Eq. 11 is not Eq. 8:
+optimum (:func:`taccs.planning.timing.best_times`) when it is lower. With
+``PlannerConfig.layer1_from_eq8`` (on by default) the default method's Eq. 8 optimum
+(:func:`taccs.planning.direct.eq8_search`) is one more start of that refinement, searched once: where
+obstacles cut the feasible set into pieces, the Eq. 11 optimum can lie on the Eq. 8 optimum's piece, which
+the Eq. 11 search's own starts rarely reach (scene C; the plan's ``objectives["layer1"]["from_eq8"]`` is
+the value refined from it where that is the result, else inf). Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
 """
 
@@ -32,9 +37,10 @@ from numpy.typing import NDArray
 
 from taccs.description.joints import ARM1, ARM2, ARMS
 from taccs.errors import PlanningError
-from taccs.planning.basins import search_targets
+from taccs.planning.basins import certified_below, search_targets
 from taccs.planning.branches import N_ARM_BRANCHES, best_clear_combos, branch_table, combo_values
 from taccs.planning.certification import certify_target
+from taccs.planning.direct import eq8_search
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
 from taccs.planning.pso import pso_minimize
@@ -162,6 +168,9 @@ def plan_bilayer(
         screened = screen.starts
     k = min(len(screened), int(np.ceil(config.seeded_swarm * config.pso["layer1"].n_particles)))
     initial = np.array([s.pose for s in screened[:k]]) if k else None
+    # The Eq. 8 optimum, searched once (PlannerConfig.layer1_from_eq8), and what it refines to for Eq. 11.
+    eq8_searched, eq8_found = False, None
+    f_from_eq8 = np.inf
     attempt = 0
     for attempt in range(config.max_restarts + 1):  # noqa: B007 - reported as restarts
         try:
@@ -193,6 +202,16 @@ def plan_bilayer(
             )
             if found is not None and (chosen is None or found.target.value < chosen[0].value):
                 chosen = found.target, found.certificate
+            if config.layer1_from_eq8 and not eq8_searched:
+                eq8_searched, eq8_found = True, eq8_search(ws, config, rng)[1]
+            if eq8_found is not None:
+                bound = np.inf if chosen is None else chosen[0].value
+                lower = certified_below(
+                    ws, config.replace(search=config.layer1_search), eq8_found.target.q, bound, "eq11"
+                )
+                if lower is not None:
+                    chosen = lower
+                    f_from_eq8 = lower[0].value
         if chosen is not None:
             break
         reason = cert.reason
@@ -221,7 +240,7 @@ def plan_bilayer(
         certificate=cert,
         branch=branch_of(ws, r1.q),
         objectives={
-            "layer1": {"pso": f_pso, "refined": r1.value},
+            "layer1": {"pso": f_pso, "refined": r1.value, "from_eq8": f_from_eq8},
             "layer2": {"pso": f_layer2, "refined": objective(times)},
         },
         history={"layer1": history, "layer2_arm1": histories[0], "layer2_arm2": histories[1]},

@@ -38,15 +38,30 @@ import numpy as np
 
 from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
+from taccs.planning.certified import Found
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import branch_of
-from taccs.planning.screening import screen_starts
+from taccs.planning.screening import Screen, screen_starts
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 
-__all__ = ["plan_direct"]
+__all__ = ["eq8_search", "plan_direct"]
 
 Progress = Callable[[str, int, float], None]
+
+
+def eq8_search(
+    ws: Workspace, config: PlannerConfig, rng: np.random.Generator, progress: Progress | None = None
+) -> tuple[Screen, Found | None, list[Screen]]:
+    """Steps 1-6 (module docstring) with ``config.search``: the screen, the best certified target of Eq. 8
+    (None if the screen found no start or nothing was certified) and the further screens searched."""
+    screen = screen_starts(ws, config.objective, config.search, rng)
+    if progress is not None:
+        progress("screen", 1, min((s.value for s in screen.starts), default=float("inf")))
+    if not screen.starts:
+        return screen, None, []
+    best, screens = search_targets(ws, config, screen.starts, rng, progress=progress)
+    return screen, best, screens
 
 
 def plan_direct(
@@ -58,13 +73,10 @@ def plan_direct(
         PlanningError: no target passed the screen (``"clearance"``: every straight motion of the sampled
             targets collides) or none of the refined targets could be certified.
     """
-    screen = screen_starts(ws, config.objective, config.search, rng)
+    screen, best, screens = eq8_search(ws, config, rng, progress)
     starts = screen.starts
-    if progress is not None:
-        progress("screen", 1, min((s.value for s in starts), default=float("inf")))
     if not starts:
         raise screen.failure(ws.problem.name, ws.problem.clearance_threshold)
-    best, screens = search_targets(ws, config, starts, rng, progress=progress)
     if best is None:
         raise PlanningError(
             f"{ws.problem.name}: none of the {len(starts)} screened targets could be certified "
