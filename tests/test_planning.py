@@ -647,18 +647,58 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     assert cert.ok and 2.0 * repaired.value <= reference * 1.003  # F = 2 f_s with w1 = w2 = 1/2
 
 
+def test_scene_c_eq8_optimum_refines_to_the_eq11_optimum() -> None:
+    """The start of ``PlannerConfig.layer1_from_eq8``: from scene C's best-known Eq. 8 target (the independent
+    search's, docs/results/best_known.json), layer 1's constrained refinement (Eq. 11) is certified within
+    0.2 % of the best-known Eq. 11 value with both motions clear (2.9329; the bi-layer's own sweep starts
+    reach that piece about 1 in 8 times, and ended at 3.0015 = +2.3 % on 3 of 26 seeds without this start)."""
+    from taccs.case import load_case
+    from taccs.planning.basins import certified_below
+
+    if not BEST_KNOWN.is_file():
+        pytest.skip("docs/results/best_known.json is not in this checkout")
+    objectives = json.loads(BEST_KNOWN.read_text())["cases"]["sceneC_under_shelf"]["objectives"]
+    q_eq8, eq11_best = np.array(objectives["F"]["q_T"]), objectives["fb1_motion"]["value"]
+    case = load_case("sceneC_under_shelf")
+    ws, config = _workspace(case), case.planner_config
+    found = certified_below(ws, config.replace(search=config.layer1_search), q_eq8, np.inf, "eq11")
+    assert found is not None and found[1].ok
+    assert found[0].value <= eq11_best * 1.002
+
+
+@pytest.mark.parametrize("from_eq8", [True, False])
+def test_bilayer_searches_the_eq8_optimum_once_when_asked(case1, monkeypatch, from_eq8: bool) -> None:  # noqa: ANN001
+    """``layer1_from_eq8``: the bi-layer runs the default method's search once (not per layer-1 restart) and
+    refines its target for Eq. 11; off, it never runs it. The plan is certified either way."""
+    from taccs.planning import bilayer
+    from taccs.planning.api import plan
+
+    calls = []
+    search = bilayer.eq8_search
+
+    def counted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        calls.append(1)
+        return search(*args, **kwargs)
+
+    monkeypatch.setattr(bilayer, "eq8_search", counted)
+    config = case1.planner_config.replace(layer1_from_eq8=from_eq8)
+    p = plan(case1, method="bilayer", seed=0, config=config)
+    assert len(calls) == (1 if from_eq8 else 0)
+    assert p.min_clearance_exact >= case1.problem.clearance_threshold
+
+
 def test_settled_sweep_false_sweeps_and_hops_only_where_the_rounds_never_agreed() -> None:
-    """A search with ``settled_sweep`` False (by default none: the bi-layer's layer 1 had it in sessions 7-8)
-    skips the pair sweep and the hops on a target the first rescreen round agreed with; the other searches,
-    and an unsettled target, keep them."""
+    """A search with ``settled_sweep`` False (by default the bi-layer's layer 1's, which starts from the Eq. 8
+    optimum too) skips the pair sweep and the hops on a target the first rescreen round agreed with; the
+    other searches, and an unsettled target, keep them."""
     from taccs.planning import basins
     from taccs.planning.certified import Found
     from taccs.planning.refine import Refined
     from taccs.settings import PlannerConfig
 
     config = PlannerConfig()
-    assert config.layer1_search.settled_sweep and config.polish_search.settled_sweep  # the defaults
-    config = config.replace(layer1_search=dataclasses.replace(config.layer1_search, settled_sweep=False))
+    assert not config.layer1_search.settled_sweep and config.polish_search.settled_sweep  # the defaults
+    assert config.search.settled_sweep and config.layer1_from_eq8
     layer1 = config.replace(search=config.layer1_search)
     settled = Found(Refined(np.zeros(12), np.ones(2), 5.0, True), object(), 4.0, True, settled=True)
     # The workspace is never touched: both return before searching.

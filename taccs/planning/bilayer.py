@@ -24,7 +24,7 @@ optimum (:func:`taccs.planning.timing.best_times`) when it is lower. With
 (:func:`taccs.planning.direct.eq8_search`) is one more start of that refinement, searched once: where
 obstacles cut the feasible set into pieces, the Eq. 11 optimum can lie on the Eq. 8 optimum's piece, which
 the Eq. 11 search's own starts rarely reach (scene C; the plan's ``objectives["layer1"]["from_eq8"]`` is
-the value refined from it where that is the result, else inf). Eq. 11 is not Eq. 8:
+the value refined from it where that is the result). Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
 """
 
@@ -170,7 +170,7 @@ def plan_bilayer(
     initial = np.array([s.pose for s in screened[:k]]) if k else None
     # The Eq. 8 optimum, searched once (PlannerConfig.layer1_from_eq8), and what it refines to for Eq. 11.
     eq8_searched, eq8_found = False, None
-    f_from_eq8 = np.inf
+    layer1_values: dict[str, float] = {}
     attempt = 0
     for attempt in range(config.max_restarts + 1):  # noqa: B007 - reported as restarts
         try:
@@ -211,7 +211,7 @@ def plan_bilayer(
                 )
                 if lower is not None:
                     chosen = lower
-                    f_from_eq8 = lower[0].value
+                    layer1_values["from_eq8"] = lower[0].value
         if chosen is not None:
             break
         reason = cert.reason
@@ -240,7 +240,7 @@ def plan_bilayer(
         certificate=cert,
         branch=branch_of(ws, r1.q),
         objectives={
-            "layer1": {"pso": f_pso, "refined": r1.value, "from_eq8": f_from_eq8},
+            "layer1": {"pso": f_pso, "refined": r1.value, **layer1_values},
             "layer2": {"pso": f_layer2, "refined": objective(times)},
         },
         history={"layer1": history, "layer2_arm1": histories[0], "layer2_arm2": histories[1]},
