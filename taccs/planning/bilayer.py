@@ -203,7 +203,8 @@ def plan_bilayer(
             if found is not None and (chosen is None or found.target.value < chosen[0].value):
                 chosen = found.target, found.certificate
             if config.layer1_from_eq8 and not eq8_searched:
-                eq8_searched, eq8_found = True, eq8_search(ws, config, rng)[1]
+                stages = ("layer1_eq8_screen", "layer1_eq8")
+                eq8_searched, eq8_found = True, eq8_search(ws, config, rng, progress, stages)[1]
             if eq8_found is not None:
                 bound = np.inf if chosen is None else chosen[0].value
                 lower = certified_below(

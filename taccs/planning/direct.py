@@ -51,16 +51,21 @@ Progress = Callable[[str, int, float], None]
 
 
 def eq8_search(
-    ws: Workspace, config: PlannerConfig, rng: np.random.Generator, progress: Progress | None = None
+    ws: Workspace,
+    config: PlannerConfig,
+    rng: np.random.Generator,
+    progress: Progress | None = None,
+    stages: tuple[str, str] = ("screen", "refine"),
 ) -> tuple[Screen, Found | None, list[Screen]]:
     """Steps 1-6 (module docstring) with ``config.search``: the screen, the best certified target of Eq. 8
-    (None if the screen found no start or nothing was certified) and the further screens searched."""
+    (None if the screen found no start or nothing was certified) and the further screens searched.
+    ``stages``: the progress names of the screen and of the search."""
     screen = screen_starts(ws, config.objective, config.search, rng)
     if progress is not None:
-        progress("screen", 1, min((s.value for s in screen.starts), default=float("inf")))
+        progress(stages[0], 1, min((s.value for s in screen.starts), default=float("inf")))
     if not screen.starts:
         return screen, None, []
-    best, screens = search_targets(ws, config, screen.starts, rng, progress=progress)
+    best, screens = search_targets(ws, config, screen.starts, rng, progress=progress, stage=stages[1])
     return screen, best, screens
 
 
