@@ -400,7 +400,7 @@ def project_arm2(ws: Workspace, q: NDArray[np.float64]) -> NDArray[np.float64] |
 
     The solutions are taken at their turns nearest q (:func:`taccs.kinematics.ik.nearest_turn`): a joint that
     the solve left at -pi would otherwise come back at +pi, a motion the other way round (on scene C such
-    steps were refused in a row until the refinement stalled at its start).
+    steps were refused one after another).
     """
     robot, p = ws.robot, ws.problem
     T2 = robot.arm1.fk(q[ARM1])

@@ -294,8 +294,8 @@ def refine_target(
         bound: the value the caller needs the result below (a search's incumbent): the refinement stops above
             it once a step from a clear point gains less than ``_BOUNDED_GAIN`` of its value while moving
             less than half the trust radius. The steps it then leaves out gain tenths of a per cent (the
-            rows' levels settling into the margin, a quarter of it per solve): on case 1's bi-layer a third
-            of the solves of the searches' refinements, all of which ended above the incumbent.
+            rows' levels settling into the margin, a quarter of it per solve): on case 1's bi-layer 3-4 of
+            each sweep refinement's 7-15 solves, all of which ended above the incumbent.
 
     Returns:
         :class:`Refined`: with the clearance constraints, the best point whose motion kept the clearance at
