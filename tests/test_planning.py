@@ -589,10 +589,10 @@ def test_a_step_refused_for_want_of_rows_is_solved_again(case1_ws, monkeypatch, 
 
 @pytest.mark.parametrize(("bound", "ends"), [(np.inf, 3.0), (3.5, 3.999), (3.9995, 3.0)])
 def test_a_refinement_bound_to_end_below_a_value_stops_above_it_when_its_steps_gain_little(
-    case1_ws,
-    monkeypatch,
+    case1_ws,  # noqa: ANN001
+    monkeypatch,  # noqa: ANN001
     bound: float,
-    ends: float,  # noqa: ANN001
+    ends: float,
 ) -> None:
     """From 5 (clear) the scripted steps go to 4.0, 3.999 (a gain of 0.025 %, a short move) and 3.0. A
     refinement that must end below 3.5 stops at 3.999; without a bound, or with one that 3.999 is below, it

@@ -171,6 +171,7 @@ def plan_bilayer(
     # The Eq. 8 optimum, searched once (PlannerConfig.layer1_from_eq8), and what it refines to for Eq. 11.
     eq8_searched, eq8_found = False, None
     layer1_values: dict[str, float] = {}
+    layer1_config = config.replace(search=config.layer1_search)
     attempt = 0
     for attempt in range(config.max_restarts + 1):  # noqa: B007 - reported as restarts
         try:
@@ -193,7 +194,7 @@ def plan_bilayer(
             starts = sorted([best, *others, *screened], key=lambda s: s.value)
             found, _ = search_targets(
                 ws,
-                config.replace(search=config.layer1_search),
+                layer1_config,
                 starts,
                 rng,
                 kind="eq11",
@@ -207,9 +208,7 @@ def plan_bilayer(
                 eq8_searched, eq8_found = True, eq8_search(ws, config, rng, progress, stages)[1]
             if eq8_found is not None:
                 bound = np.inf if chosen is None else chosen[0].value
-                lower = certified_below(
-                    ws, config.replace(search=config.layer1_search), eq8_found.target.q, bound, "eq11"
-                )
+                lower = certified_below(ws, layer1_config, eq8_found.target.q, bound, "eq11")
                 if lower is not None:
                     chosen = lower
                     layer1_values["from_eq8"] = lower[0].value

@@ -356,6 +356,7 @@ def refine_target(
         new_value = evaluate_target(ws, q_new, objective, kind).value
         feasible_step = new_least >= level and new_value <= value + 1e-12
         restoring = least < level and new_least > least
+        moved = float(np.max(np.abs(q_new - q)))
         logger.debug(
             "round %d, radius %.3g: %.7g -> %.7g, least %.4g -> %.4g m, moved %.3g%s",
             round_,
@@ -364,11 +365,10 @@ def refine_target(
             new_value,
             least,
             new_least,
-            float(np.max(np.abs(q_new - q))),
+            moved,
             " (new rows)" if unseen else "",
         )
         if feasible_step or restoring:
-            moved = float(np.max(np.abs(q_new - q)))
             small = least >= level and moved < 0.5 * radius
             converged = small and value - new_value < settings.ftol_outer
             above = small and new_value > bound and value - new_value < _BOUNDED_GAIN * abs(value)
