@@ -168,6 +168,11 @@ class SearchSettings:
             sampled-clear targets of the certified target's IK branch pairs (with the pairs that meet it
             near a singularity), spread over a fresh screen's box, are refined with the clearance
             constraints, in rounds while they improve (:func:`taccs.planning.basins.pair_sweep`); 0: none.
+        tighten: where the clearance constraint is active at the search's result (its motion comes within
+            twice ``margin`` of the threshold), it is refined once more asking for this fraction of ``margin``
+            and kept if that is certified and lower (:func:`taccs.planning.certified.tightened`); 0: never.
+            ``margin`` leaves the certificate room, and where the clearance decides the optimum every
+            millimetre asked costs: on scene C, F falls by 0.27 % from a 1 mm margin to 0.1 mm.
         settled_sweep: the sweep and the hops run also where the first rescreen round agreed with the first
             round (within ``agree``); False: only where some round ended in another basin, or the rescreens
             did not run: faster, and two first rounds that agree have mostly found the basin the sweep and
@@ -192,6 +197,7 @@ class SearchSettings:
     rescreens: int = 3
     agree: float = 0.001
     sweep_starts: int = 8
+    tighten: float = 0.1
     settled_sweep: bool = True
     diagnose: bool = True
 
@@ -219,6 +225,9 @@ class SearchSettings:
         if self.exact_samples != 0:
             _check("SearchSettings", "exact_samples", self.exact_samples, 2, integer=True)
         _check("SearchSettings", "margin", self.margin, 0.0)
+        _check("SearchSettings", "tighten", self.tighten, 0.0)
+        if self.tighten >= 1.0:
+            raise ValueError(f"SearchSettings.tighten must be < 1 (a fraction of margin), got {self.tighten}")
         if self.max_samples < self.samples:
             raise ValueError(
                 f"SearchSettings.max_samples ({self.max_samples}) must be >= samples ({self.samples})"

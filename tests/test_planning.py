@@ -706,3 +706,65 @@ def test_settled_sweep_false_sweeps_and_hops_only_where_the_rounds_never_agreed(
     assert basins.hopped(None, layer1, settled, np.random.default_rng(0)) is settled
     assert basins._settled(layer1, settled) and not basins._settled(layer1, settled._replace(settled=False))
     assert not basins._settled(config.replace(search=config.polish_search), settled)
+
+
+def _tightening_setup(name: str):  # noqa: ANN202
+    from taccs.case import load_case
+
+    if not BEST_KNOWN.is_file():
+        pytest.skip("docs/results/best_known.json is not in this checkout")
+    q = np.array(json.loads(BEST_KNOWN.read_text())["cases"][name]["objectives"]["F"]["q_T"])
+    case = load_case(name)
+    return _workspace(case), case.planner_config, q
+
+
+def test_tightening_an_active_clearance_lowers_F_and_stays_certified() -> None:
+    """``SearchSettings.tighten``: scene C's best-known target, refined with the searches' 1 mm margin, is
+    certified with its clearance constraint active (its least exact distance, at a pair's minimum between the
+    fine samples, 0.1 mm above the threshold). Tightened to a tenth of the margin it is lower by more than
+    0.1 % of F and certified, and that distance is less than 0.05 mm above the threshold."""
+    from taccs.planning.certification import certify_target
+    from taccs.planning.certified import tightened
+    from taccs.planning.refine import motion_clearance, refine_target
+
+    ws, config, q = _tightening_setup("sceneC_under_shelf")
+    threshold = ws.problem.clearance_threshold
+    loose = refine_target(ws, q, config.objective, config.refine, margin=config.search.margin)
+    cert = certify_target(ws, loose.q, loose.times, config.certification)
+    assert loose.ok and cert.ok
+    assert threshold + 5e-5 <= motion_clearance(ws, loose.q, config.refine, 0.01) < threshold + 2e-4
+    tight, tight_cert = tightened(ws, config, loose, cert, "eq8")
+    assert tight is not loose and tight_cert.ok and tight_cert.min_clearance >= threshold
+    assert tight.value < loose.value * (1.0 - 1e-3)
+    least = motion_clearance(ws, tight.q, config.refine, 0.01)
+    assert threshold <= least < threshold + 5e-5
+
+
+def test_tightening_leaves_an_inactive_clearance_alone(monkeypatch) -> None:  # noqa: ANN001
+    """Where the motion stays farther than twice the margin from every obstacle (case 1's optimum keeps
+    96.9 mm against the threshold's 50 mm), ``tightened`` returns its inputs without refining; with
+    ``tighten = 0`` it never refines."""
+    from taccs.planning import certified
+    from taccs.planning.certification import certify_target
+    from taccs.planning.refine import evaluate_target
+
+    def refuse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise AssertionError("refined")
+
+    ws, config, q = _tightening_setup("case1")
+    r = evaluate_target(ws, q, config.objective)
+    cert = certify_target(ws, r.q, r.times, config.certification)
+    monkeypatch.setattr(certified, "refine_target", refuse)
+    assert certified.tightened(ws, config, r, cert, "eq8") == (r, cert)
+    ws_c, config_c, q_c = _tightening_setup("sceneC_under_shelf")
+    r_c = evaluate_target(ws_c, q_c, config_c.objective)
+    off = config_c.replace(search=dataclasses.replace(config_c.search, tighten=0.0))
+    assert certified.tightened(ws_c, off, r_c, cert, "eq8") == (r_c, cert)
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.0, float("nan")])
+def test_a_tighten_outside_zero_to_one_is_refused_by_name(value: float) -> None:
+    from taccs.settings import SearchSettings
+
+    with pytest.raises(ValueError, match=r"SearchSettings\.tighten must be"):
+        SearchSettings(tighten=value)

@@ -24,7 +24,9 @@ optimum (:func:`taccs.planning.timing.best_times`) when it is lower. With
 (:func:`taccs.planning.direct.eq8_search`) is one more start of that refinement, searched once: where
 obstacles cut the feasible set into pieces, the Eq. 11 optimum can lie on the Eq. 8 optimum's piece, which
 the Eq. 11 search's own starts rarely reach (scene C; the plan's ``objectives["layer1"]["from_eq8"]`` is
-the value refined from it where that is the result). Eq. 11 is not Eq. 8:
+the value refined from it where that is the result). The layer-1 result is then tightened where its clearance
+constraint is active (:func:`taccs.planning.certified.tightened`; ``objectives["layer1"]["searched"]`` is its
+value before). Eq. 11 is not Eq. 8:
 the bi-layer method minimises f_b1, so its F is in general above the default method's.
 """
 
@@ -40,6 +42,7 @@ from taccs.errors import PlanningError
 from taccs.planning.basins import certified_below, search_targets
 from taccs.planning.branches import N_ARM_BRANCHES, best_clear_combos, branch_table, combo_values
 from taccs.planning.certification import certify_target
+from taccs.planning.certified import tightened
 from taccs.planning.direct import eq8_search
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
@@ -223,6 +226,10 @@ def plan_bilayer(
             constraint="clearance",
         )
     r1, cert = chosen
+    if config.polish:
+        # "searched": before the tightening, the same value where it changed nothing.
+        layer1_values["searched"] = r1.value
+        r1, cert = tightened(ws, layer1_config, r1, cert, "eq11")
     times, histories = layer2(ws, config, r1.q, rng, progress)
     objective = lambda t: float(  # noqa: E731
         f_b2(p.q_start[ARM1], r1.q[ARM1], t[0], config.objective)

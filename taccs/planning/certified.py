@@ -4,7 +4,9 @@ The starts (a screen's, a swarm's personal bests) are refined on the kinematic p
 whose motions collide are refined again with the clearance constraints (from the starts that lead to them,
 and pushed out of shallow collisions from their clearest self-motion variant), and the candidates are
 certified in increasing objective order, a failed certificate repaired with its failing sample imposed
-(:func:`certify_or_repair`). The search beyond one set of starts is :mod:`taccs.planning.basins`.
+(:func:`certify_or_repair`); a search's result whose clearance constraint is active is refined once more
+asking for less margin (:func:`tightened`). The search beyond one set of starts is
+:mod:`taccs.planning.basins`.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from taccs.planning.screening import Start
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 
-__all__ = ["PUSH_DEPTH", "Found", "certified_best", "certify_or_repair"]
+__all__ = ["PUSH_DEPTH", "Found", "certified_best", "certify_or_repair", "tightened"]
 
 logger = logging.getLogger(__name__)
 
@@ -240,3 +242,28 @@ def certify_or_repair(
         r = r2
         cert = certify_target(ws, r.q, r.times, config.certification)
     return cert, r
+
+
+def tightened(
+    ws: Workspace, config: PlannerConfig, r: Refined, cert: MotionCertificate, kind: str
+) -> tuple[Refined, MotionCertificate]:
+    """Certified target ``r`` refined once more asking for ``SearchSettings.tighten`` of the margin, with its
+    certificate, if that is certified and lower; else ``r`` and ``cert``. Only where the clearance constraint
+    is active at ``r`` (its motion within twice the margin of the threshold at the fine samples): elsewhere
+    the margin costs nothing.
+
+    The searches ask for DI_thred + margin so that a step's motion keeps room for the dips between its
+    samples. At the end that room is no longer needed, and where the clearance decides the optimum it costs
+    F about 0.3 % per millimetre (scene C).
+    """
+    st, p = config.search, ws.problem
+    if not st.tighten or motion_clearance(ws, r.q, config.refine, 2.0 * st.margin) >= (
+        p.clearance_threshold + 2.0 * st.margin
+    ):
+        return r, cert
+    r2 = refine_target(ws, r.q, config.objective, config.refine, kind=kind, margin=st.tighten * st.margin)
+    if not (r2.ok and r2.value < r.value):
+        return r, cert
+    c2 = certify_target(ws, r2.q, r2.times, config.certification)
+    logger.debug("tightened %.6f -> %.6f (certified: %s)", r.value, r2.value, c2.ok)
+    return (r2, c2) if c2.ok else (r, cert)

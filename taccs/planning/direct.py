@@ -24,6 +24,9 @@ six frame-2 variables and one of the 64 IK branch pairs. So:
 6. **Hops** from the best target found (:func:`taccs.planning.basins.hopped`). Steps 4-6 are
    :func:`taccs.planning.basins.search_targets`, the search of all three methods' refinements; steps 2-3 are
    :func:`taccs.planning.certified.certified_best`.
+7. **Tighten**: where the clearance constraint is active at the result, it is refined once more asking for a
+   tenth of the search's clearance margin (:func:`taccs.planning.certified.tightened`,
+   ``SearchSettings.tighten``) and certified again.
 
 This is the bi-layer idea with layer 1 minimising Eq. 8 itself (not Eq. 11) and layer 2 in closed form, which
 is why it is named ``"direct"``. Its randomness is the scrambling of the screen's Sobol points, which of them
@@ -38,7 +41,7 @@ import numpy as np
 
 from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
-from taccs.planning.certified import Found
+from taccs.planning.certified import Found, tightened
 from taccs.planning.finalize import Solution
 from taccs.planning.refine import branch_of
 from taccs.planning.screening import Screen, screen_starts
@@ -92,7 +95,7 @@ def plan_direct(
     n_poses, n_starts = screen.n_poses, len(starts)
     for again in screens:
         n_poses, n_starts = n_poses + again.n_poses, n_starts + len(again.starts)
-    r, cert = best.target, best.certificate
+    r, cert = tightened(ws, config, best.target, best.certificate, "eq8")
     return Solution(
         q_target=r.q,
         times=r.times,
@@ -101,7 +104,8 @@ def plan_direct(
         branch=branch_of(ws, r.q),
         objectives={
             "screen": {"best": starts[0].value},
-            "refined": {"value": r.value},
+            # "searched": before the tightening (step 7), the same value where it changed nothing.
+            "refined": {"value": r.value, "searched": best.target.value},
             # Without the clearance constraints: how much the obstacles cost (the via-point method's cue).
             "kinematic": {"value": best.kinematic},
         },

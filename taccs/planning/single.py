@@ -20,7 +20,8 @@ Algorithm A1, on by default) the swarm's personal bests and the screen's starts
 (:func:`taccs.planning.screening.screen_starts`) are refined in joint space, and the best certified result is
 returned if it beats the PSO's (:func:`taccs.planning.basins.search_targets`, the default method's search:
 where the clearance costs something, wider screens, the pair sweep and hops): a swarm of 10 particles often
-ends in the basin of another IK branch pair than the optimum's.
+ends in the basin of another IK branch pair than the optimum's. That result is tightened where its clearance
+constraint is active (:func:`taccs.planning.certified.tightened`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
 from taccs.planning.branches import N_ARM_BRANCHES, best_clear_combos, branch_table
 from taccs.planning.certification import certify_target
+from taccs.planning.certified import tightened
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
 from taccs.planning.refine import branch_of, evaluate_target
@@ -131,7 +133,7 @@ def plan_single(
         polish = config.replace(search=config.polish_search)
         found = search_targets(ws, polish, starts, rng, progress=progress, stage="single_refine")[0]
         if found is not None and (best is None or found.target.value < best[2]):
-            r, cert = found.target, found.certificate
+            r, cert = tightened(ws, polish, found.target, found.certificate, "eq8")
             best = (r.q, r.times, r.value, cert)
     if best is None:
         # The PSO's own result failed the certificate between samples: its other personal bests, in order.
