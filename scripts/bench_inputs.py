@@ -51,6 +51,7 @@ def main() -> None:
                 ("T_max", prechecks.check_t_max),
                 ("frame2_ik", prechecks.check_frame2_ik),
                 ("target_clearance", prechecks.check_target_clearance),
+                ("wrist_clearance", prechecks.check_wrist_clearance),
                 ("start", prechecks.check_start),
             ):
                 t0 = time.perf_counter()

@@ -248,22 +248,24 @@ def tightened(
     ws: Workspace, config: PlannerConfig, r: Refined, cert: MotionCertificate, kind: str
 ) -> tuple[Refined, MotionCertificate]:
     """Certified target ``r`` refined once more asking for ``SearchSettings.tighten`` of the margin, with its
-    certificate, if that is certified and lower; else ``r`` and ``cert``. Only where the clearance constraint
-    is active at ``r`` (its motion within twice the margin of the threshold at the fine samples): elsewhere
-    the margin costs nothing.
+    certificate, if that is certified (repaired if need be: :func:`certify_or_repair`) and lower; else ``r``
+    and ``cert``. Only where the clearance constraint is active at ``r`` (its motion within twice the margin
+    of the threshold at the fine samples): elsewhere the margin costs nothing.
 
     The searches ask for DI_thred + margin so that a step's motion keeps room for the dips between its
     samples. At the end that room is no longer needed, and where the clearance decides the optimum it costs
-    F about 0.3 % per millimetre (scene C).
+    F about 0.3 % per millimetre (scene C). On scene A the tightened target failed its certificate at an
+    obstacle's edge, between samples, and its repair was certified.
     """
     st, p = config.search, ws.problem
     if not st.tighten or motion_clearance(ws, r.q, config.refine, 2.0 * st.margin) >= (
         p.clearance_threshold + 2.0 * st.margin
     ):
         return r, cert
-    r2 = refine_target(ws, r.q, config.objective, config.refine, kind=kind, margin=st.tighten * st.margin)
+    tight = config.replace(search=dataclasses.replace(st, margin=st.tighten * st.margin))
+    r2 = refine_target(ws, r.q, config.objective, config.refine, kind=kind, margin=tight.search.margin)
     if not (r2.ok and r2.value < r.value):
         return r, cert
-    c2 = certify_target(ws, r2.q, r2.times, config.certification)
+    c2, r2 = certify_or_repair(ws, tight, r2, kind)
     logger.debug("tightened %.6f -> %.6f (certified: %s)", r.value, r2.value, c2.ok)
-    return (r2, c2) if c2.ok else (r, cert)
+    return (r2, c2) if c2.ok and r2.value < r.value else (r, cert)

@@ -8,6 +8,9 @@ Each check takes milliseconds and names the cause with numbers; a failed check r
                   sum of the link lengths between successive joint axes)
 ``target_clearance``  the end link (R22), whose pose the target fixes alone, is inside an obstacle or closer
                   to one than the clearance threshold (Coal's exact distance, penetration depth inside)
+``wrist_clearance``  at every arm-2 J6 angle, a part that J6 alone still moves once the target is fixed
+                  (R21 on link 5; R20, J5's housing, which J5 turns about its own axis) is closer than the
+                  threshold to an obstacle (sampled angles, with what a part can move between them: sound)
 ``start_joint_range``  a start joint outside its range
 ``start_clearance``  the start configuration is closer to an obstacle than the threshold (Coal)
 ``frame2_ik``     no frame-2 pose in the bounds box has an IK solution for both arms within the joint ranges:
@@ -27,7 +30,8 @@ capsule``) plus an explicit robot, so they work for either.
 
 Modules: :mod:`~taccs.planning.prechecks.reach` (``reach``, ``frame2_ik``),
 :mod:`~taccs.planning.prechecks.time_bound` (``T_max``), :mod:`~taccs.planning.prechecks.clearance` (the
-end link at the target, the start), :mod:`~taccs.planning.prechecks.refusal` (the error they raise).
+end link at the target, the start), :mod:`~taccs.planning.prechecks.wrist` (the wrist at the target),
+:mod:`~taccs.planning.prechecks.refusal` (the error they raise).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ from taccs.planning.prechecks.reach import (
 )
 from taccs.planning.prechecks.refusal import _name
 from taccs.planning.prechecks.time_bound import check_t_max, min_time_bound
+from taccs.planning.prechecks.wrist import check_wrist_clearance, wrist_parts
 
 __all__ = [
     "FRAME2_SAMPLES",
@@ -61,12 +66,14 @@ __all__ = [
     "check_start",
     "check_t_max",
     "check_target_clearance",
+    "check_wrist_clearance",
     "end_link_parts",
     "min_time_bound",
     "obstacle_boxes",
     "posed_parts",
     "robot_reach",
     "run_prechecks",
+    "wrist_parts",
 ]
 
 
@@ -80,7 +87,8 @@ def run_prechecks(problem: Any, robot: Any = None, models: Any = None) -> None:
             start clearance, else ``problem.reference_model`` if present, else the convenience function.
 
     Raises:
-        PlanningError: ``.constraint`` one of ``reach``, ``target_clearance``, ``start_joint_range``,
+        PlanningError: ``.constraint`` one of ``reach``, ``target_clearance``, ``wrist_clearance``,
+            ``start_joint_range``,
             ``start_clearance``, ``frame2_ik``, ``T_max``.
     """
     robot = robot if robot is not None else getattr(problem, "robot", None)
@@ -92,6 +100,7 @@ def run_prechecks(problem: Any, robot: Any = None, models: Any = None) -> None:
     check_frame2_ik(problem, robot, reach)
     boxes = obstacle_boxes(problem)  # shared by the two clearance checks
     check_target_clearance(problem, robot, boxes=boxes)
+    check_wrist_clearance(problem, robot, boxes=boxes)
     reference = getattr(models, "reference", None) if models is not None else None
     if reference is None and models is not None and hasattr(models, "distance"):
         reference = models
