@@ -128,13 +128,14 @@ def plan_single(
     times_pso = res.x[6:8].copy()
     cert_pso = certify_target(ws, q_pso, times_pso, config.certification)
     best = (q_pso, times_pso, float(res.f), cert_pso) if cert_pso.ok else None
+    searched: dict[str, float] = {}  # the refined value before the tightening, where the refinement won
     if config.polish:
         starts = sorted([*(s for s in personal if s is not None), *screened], key=lambda s: s.value)
         polish = config.replace(search=config.polish_search)
         found = search_targets(ws, polish, starts, rng, progress=progress, stage="single_refine")[0]
         if found is not None and (best is None or found.target.value < best[2]):
             r, cert = tightened(ws, polish, found.target, found.certificate, "eq8")
-            best = (r.q, r.times, r.value, cert)
+            best, searched = (r.q, r.times, r.value, cert), {"searched": found.target.value}
     if best is None:
         # The PSO's own result failed the certificate between samples: its other personal bests, in order.
         for s in sorted((s for s in personal if s is not None), key=lambda s: s.value):
@@ -156,7 +157,7 @@ def plan_single(
         objective=value,
         certificate=cert,
         branch=branch_of(ws, q),
-        objectives={"single": {"pso": float(res.f), "refined": value}},
+        objectives={"single": {"pso": float(res.f), "refined": value, **searched}},
         history={"single": res.history.tolist()},
         iterations={"single": int(res.n_iterations)},
     )
