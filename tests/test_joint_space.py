@@ -199,3 +199,45 @@ def test_orientation_rows_have_finite_gradients_at_gimbal_lock() -> None:
     # Exactly singular (cos beta = 0 in floating point, as the solve's iterates can be): still finite.
     R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     assert np.all(np.isfinite(_zyx_angles(R, w)[1]))
+
+
+@pytest.mark.parametrize("split", [(0.8, -0.3), (-1.2, 1.6), (0.0, 0.4)])
+def test_projection_keeps_the_solves_split_at_arm2s_singular_wrist(
+    problem: JointSpaceProblem, split: tuple[float, float]
+) -> None:
+    """At arm 2's wrist singularity (J5 = 0) the IK picks J4 = 0 and puts the whole rotation in J6; the
+    projection keeps the solve's own split of it between J4 and J6 (Newton steps onto the pose), with FK
+    within 1e-10 of the task pose. On a random scene the IK's split moved J4 and J6 by 1.5 rad at every
+    step, and each step was refused as dearer."""
+    from taccs.description.joints import ARM2
+
+    ws = problem.ws
+    q = np.random.default_rng(7).uniform(-1.5, 1.5, 12)
+    q[9], q[10], q[11] = split[0], 0.0, split[1]
+    T3 = ws.robot.fk(q)[1]
+    ws_at_q = dataclasses.replace(ws, problem=dataclasses.replace(ws.problem, target=T3))
+    q_solve = q + np.r_[np.zeros(6), 1e-9 * np.ones(6)]  # a solve ends a little off the pose
+    out = project_arm2(ws_at_q, q_solve)
+    assert out is not None
+    np.testing.assert_allclose(out[ARM2], q[ARM2], rtol=0, atol=1e-6)
+    assert np.abs(ws.robot.fk(out)[1] - T3).max() < 1e-10
+
+
+def test_newton_to_pose_converges_to_machine_precision_off_the_singularity() -> None:
+    """From 1e-4 rad off a configuration the steps reach its pose to 1e-13 (Pinocchio's FK of the arm as the
+    reference pose), and at a singular wrist they leave the tied joints' split where it was."""
+    import taccs
+    from taccs.kinematics.newton import newton_to_pose
+
+    arm = taccs.load_robot().arm2
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = rng.uniform(-2.0, 2.0, 6)
+        q[4] = rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 2.0)  # away from J5 = 0
+        goal = arm.fk(q)
+        out, error = newton_to_pose(arm.screws, arm.home, goal, q + rng.normal(0.0, 1e-4, 6))
+        assert error < 1e-13
+        np.testing.assert_allclose(out, q, rtol=0, atol=1e-9)
+    q = np.array([0.3, -0.5, 1.1, 0.9, 0.0, -0.2])
+    out, error = newton_to_pose(arm.screws, arm.home, arm.fk(q), q + 1e-9)
+    assert error < 1e-10 and abs(out[3] - q[3]) < 1e-6
