@@ -42,6 +42,7 @@ from taccs.planning.prechecks.clearance import (
     check_start,
     check_target_clearance,
     end_link_parts,
+    home_parts,
     obstacle_boxes,
     posed_parts,
 )
@@ -68,6 +69,7 @@ __all__ = [
     "check_target_clearance",
     "check_wrist_clearance",
     "end_link_parts",
+    "home_parts",
     "min_time_bound",
     "obstacle_boxes",
     "posed_parts",
@@ -98,9 +100,10 @@ def run_prechecks(problem: Any, robot: Any = None, models: Any = None) -> None:
     check_reach(problem, robot, reach)
     check_t_max(problem, robot, reach)
     check_frame2_ik(problem, robot, reach)
-    boxes = obstacle_boxes(problem)  # shared by the two clearance checks
-    check_target_clearance(problem, robot, boxes=boxes)
-    check_wrist_clearance(problem, robot, boxes=boxes)
+    boxes = obstacle_boxes(problem)  # shared by the clearance checks, and the parts at home by two
+    home = home_parts(robot)
+    check_target_clearance(problem, robot, end_link_parts(robot, home), boxes)
+    check_wrist_clearance(problem, robot, wrist_parts(robot, home), boxes)
     reference = getattr(models, "reference", None) if models is not None else None
     if reference is None and models is not None and hasattr(models, "distance"):
         reference = models

@@ -54,11 +54,10 @@ def obstacle_boxes(problem: Any) -> tuple[tuple[Any, ...], NDArray[np.float64], 
     return obstacles, lo, hi
 
 
-def end_link_parts(robot: Any) -> list[tuple[str, Any, NDArray[np.float64]]]:
-    """The parts moved by all 12 joints (R22): name, Coal geometry, pose relative to frame 3 (4, 4).
-
-    Their pose in frame 1 is ``T_3_in_1 @ T_part_in_3`` for any configuration that reaches ``T_3_in_1``.
-    """
+def home_parts(robot: Any) -> tuple[list[tuple[str, Any, int, NDArray[np.float64]]], NDArray[np.float64]]:
+    """Every collision part of the robot at home: (name, Coal geometry, number of leading joints that move
+    it, pose in frame 1 (4, 4)), and frame 3's home pose in frame 1 (4, 4): what the end-link and the wrist
+    checks pose from the target."""
     import pinocchio as pin
 
     from taccs.collision.robot_envelope import robot_geometry
@@ -66,18 +65,25 @@ def end_link_parts(robot: Any) -> list[tuple[str, Any, NDArray[np.float64]]]:
     geom, names, n_moving = robot_geometry(robot)
     model = robot.model
     data, gdata = model.createData(), pin.GeometryData(geom)
-    q0 = pin.neutral(model)
-    pin.updateGeometryPlacements(model, data, geom, gdata, q0)
+    pin.updateGeometryPlacements(model, data, geom, gdata, pin.neutral(model))
     pin.updateFramePlacements(model, data)
     base = data.oMf[model.getFrameId("base")]
-    _, T3_home = robot.fk(np.zeros(12))
-    T3_inv = np.linalg.inv(np.asarray(T3_home))
-    out = []
-    for g, name, k, M in zip(geom.geometryObjects, names, n_moving, gdata.oMg, strict=True):
-        if int(k) == 12:
-            T_in_1 = np.asarray(base.actInv(M).homogeneous)
-            out.append((name, g.geometry, T3_inv @ T_in_1))
-    return out
+    parts = [
+        (name, g.geometry, int(k), np.asarray(base.actInv(M).homogeneous))
+        for g, name, k, M in zip(geom.geometryObjects, names, n_moving, gdata.oMg, strict=True)
+    ]
+    return parts, np.asarray(robot.fk(np.zeros(12))[1])
+
+
+def end_link_parts(robot: Any, home: Any = None) -> list[tuple[str, Any, NDArray[np.float64]]]:
+    """The parts moved by all 12 joints (R22): name, Coal geometry, pose relative to frame 3 (4, 4).
+
+    Their pose in frame 1 is ``T_3_in_1 @ T_part_in_3`` for any configuration that reaches ``T_3_in_1``.
+    ``home``: :func:`home_parts` of the robot, if already computed.
+    """
+    parts, T3_home = home_parts(robot) if home is None else home
+    T3_inv = np.linalg.inv(T3_home)
+    return [(name, shape, T3_inv @ M) for name, shape, k, M in parts if k == 12]
 
 
 def _signed_distance(shape_a: Any, T_a: NDArray, shape_b: Any, T_b: NDArray) -> float:

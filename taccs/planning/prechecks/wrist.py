@@ -31,6 +31,7 @@ from taccs.planning.prechecks.clearance import (
     _bounding_radius,
     _coal_obstacle,
     _signed_distance,
+    home_parts,
     obstacle_boxes,
 )
 from taccs.planning.prechecks.refusal import _fail, _name
@@ -76,41 +77,31 @@ def _from_axis(point: NDArray[np.float64], screw: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(np.cross(point - np.cross(w, v), w)))
 
 
-def wrist_parts(robot: Any) -> Wrist:
+def wrist_parts(robot: Any, home: Any = None) -> Wrist:
     """The parts of arm 2's link 5, and those of link 4 that are cylinders coaxial with arm-2 J5 (module
-    docstring)."""
+    docstring). ``home``: :func:`~taccs.planning.prechecks.clearance.home_parts` of the robot, if already
+    computed."""
     import coal
-    import pinocchio as pin
 
-    from taccs.collision.robot_envelope import robot_geometry
-
-    geom, names, n_moving = robot_geometry(robot)
-    model = robot.model
-    data, gdata = model.createData(), pin.GeometryData(geom)
-    pin.updateGeometryPlacements(model, data, geom, gdata, pin.neutral(model))
-    pin.updateFramePlacements(model, data)
-    base = data.oMf[model.getFrameId("base")]
+    parts, T3_home = home_parts(robot) if home is None else home
     screws = np.asarray(robot.space_screws, dtype=float)
     j5, j6 = screws[10], screws[11]
-    parts = []
-    for g, name, k, M in zip(geom.geometryObjects, names, n_moving, gdata.oMg, strict=True):
-        M_part = np.asarray(base.actInv(M).homogeneous)
-        if int(k) == 10:
+    wrist = []
+    for name, shape, k, M_part in parts:
+        if k == 10:
             # J5 leaves a cylinder in place only if it turns it about the cylinder's own axis.
-            axis = M_part[:3, 2]
             coaxial = (
-                isinstance(g.geometry, coal.Cylinder)
-                and np.linalg.norm(np.cross(axis, j5[:3])) <= _COAXIAL
+                isinstance(shape, coal.Cylinder)
+                and np.linalg.norm(np.cross(M_part[:3, 2], j5[:3])) <= _COAXIAL
                 and _from_axis(M_part[:3, 3], j5) <= _COAXIAL
             )
             if not coaxial:
                 continue
-        elif int(k) != 11:
+        elif k != 11:
             continue
-        reach = _from_axis(M_part[:3, 3], j6) + _bounding_radius(g.geometry)
-        parts.append(WristPart(name, g.geometry, M_part, reach))
-    _, T3_home = robot.fk(np.zeros(12))
-    return Wrist(tuple(parts), j6, np.linalg.inv(np.asarray(T3_home)))
+        reach = _from_axis(M_part[:3, 3], j6) + _bounding_radius(shape)
+        wrist.append(WristPart(name, shape, M_part, reach))
+    return Wrist(tuple(wrist), j6, np.linalg.inv(T3_home))
 
 
 def wrist_poses(wrist: Wrist, target: NDArray[np.float64], q12: ArrayLike) -> NDArray[np.float64]:
