@@ -15,6 +15,7 @@ from taccs.errors import PlanningError
 from taccs.planning.api import plan_problem
 from taccs.planning.result import FORMAT, FORMAT_MOTION, Plan, load_plan
 from taccs.planning.viapoints import plan_viapoints
+from taccs.planning.viapoints.timing import objective_f
 from taccs.planning.workspace import Workspace
 from taccs.settings import ViaPointSettings
 from taccs.trajectory.motion import Motion, Segment, TimedSegment
@@ -365,8 +366,9 @@ def test_via_above_refuses_bad_values(bad) -> None:
 
 def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, monkeypatch) -> None:
     # The straight motion is planned by the default method with the search's settings but one screen round,
-    # no rescreen or pair sweep, no diagnosis of a failed screen, and ViaPointSettings.straight_hops
-    # perturbation restarts (hops cost 6-13 s per deck seed for < 0.05 % of F).
+    # no rescreen or pair sweep, no diagnosis of a failed screen, no tightening (done only once it is
+    # returned: _tightened), and ViaPointSettings.straight_hops perturbation restarts (hops cost 6-13 s per
+    # deck seed for < 0.05 % of F).
     from taccs.planning import direct
     from taccs.planning.viapoints import planner
 
@@ -385,6 +387,7 @@ def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, 
     assert all(s.max_samples == s.samples == search.samples for s in seen)
     # Nothing else of the search's settings is changed.
     assert all(s.rescreen_samples == 0 and s.sweep_starts == 0 and s.diagnose is False for s in seen)
+    assert all(s.tighten == 0.0 for s in seen)
     restored = [
         dataclasses.replace(
             s,
@@ -392,11 +395,34 @@ def test_straight_budget_is_one_screen_round_and_straight_hops(case1, case1_ws, 
             max_samples=search.max_samples,
             rescreen_samples=search.rescreen_samples,
             sweep_starts=search.sweep_starts,
+            tighten=search.tighten,
             diagnose=search.diagnose,
         )
         for s in seen
     ]
     assert restored == [search, search]
+
+
+def test_returned_straight_motion_is_tightened(case1, case1_ws, monkeypatch) -> None:
+    # The straight attempt is not tightened, the straight motion that is returned is: _tightened is called
+    # on it with the planner's own config (tighten > 0), and what it returns is the plan's motion.
+    from taccs.planning.viapoints import planner
+
+    calls = []
+    real = planner._tightened
+
+    def spy(ws, config, straight):
+        calls.append(config.search.tighten)
+        out = real(ws, config, straight)
+        calls.append(out)
+        return out
+
+    monkeypatch.setattr(planner, "_tightened", spy)
+    cfg = _config(case1)
+    plan = plan_problem(case1_ws, cfg, "viapoints", seed=0)
+    assert calls[0] == cfg.search.tighten > 0.0
+    assert np.allclose(plan.q_target, calls[1].motion.q_end)
+    assert _vp(plan)["straight_timed_F"] == pytest.approx(objective_f(calls[1].motion), rel=1e-12)
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, float("nan")])

@@ -44,8 +44,9 @@ import numpy as np
 from taccs.description.joints import ARM1, ARM2
 from taccs.errors import PlanningError
 from taccs.planning.certification import MotionCertificate, certify_motion
+from taccs.planning.certified import tightened
 from taccs.planning.finalize import Solution
-from taccs.planning.refine import branch_of
+from taccs.planning.refine import Refined, branch_of, evaluate_target
 from taccs.planning.viapoints.arm_path import ArmSearch
 from taccs.planning.viapoints.targets import screen_targets
 from taccs.planning.viapoints.timing import eq8_value, objective_f, phase_vertices, timed_motion
@@ -68,12 +69,16 @@ class Straight(NamedTuple):
         certificate: the default method's certificate (geometric: it holds for any timing of the same path).
         quintic_f: its own F under Eq. 9's quintic timing [s + rad].
         clearance_cost: (its Eq. 8 value - the least kinematic optimum seen) / that optimum (>= 0).
+        target: the default method's target as its search left it (not yet tightened), with ``kinematic``
+            (that least kinematic optimum) for :func:`_tightened`; None: nothing to tighten.
     """
 
     motion: Motion
     certificate: MotionCertificate
     quintic_f: float
     clearance_cost: float
+    target: Refined | None = None
+    kinematic: float = 0.0
 
 
 def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) -> Straight | None:
@@ -82,7 +87,9 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
     Its budget is bounded (``ViaPointSettings``): one screen round (a scene whose first round finds no clear
     straight motion is the via-points' case; the doublings up to 65,536 poses took minutes on the blocked
     scenes), no rescreen or pair sweep, ``straight_hops`` perturbation restarts, and no diagnosis of a failed
-    screen (its message is discarded here).
+    screen (its message is discarded here). Nor is its result tightened
+    (:func:`taccs.planning.certified.tightened`, a refinement and a repair: about 2 s on the deck scenes)
+    before it is known to be returned: :func:`_tightened` then does it.
     """
     from taccs.planning.direct import plan_direct
 
@@ -94,6 +101,7 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
         rescreen_samples=0,
         sweep_starts=0,
         hops=config.viapoints.straight_hops,
+        tighten=0.0,
         diagnose=False,
     )
     try:
@@ -101,16 +109,42 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
     except PlanningError as exc:
         logger.info("%s: no straight motion (%s)", ws.problem.name, exc)
         return None
-    motion = timed_motion(ws, phase_vertices(ws.problem.q_start, sol.q_target))
-    cert = sol.certificate
-    if len(cert.segments) != len(motion.segments):  # an arm that does not move: segments differ
-        cert = certify_motion(ws, motion, config.certification)
     # Both values are Eq. 8 under the quintic timing; the kinematic one is a lower bound of the straight
     # motions to the targets the default method saw, so the difference is what the obstacles cost.
     kinematic = sol.objectives.get("kinematic", {}).get("value", sol.objective)
-    cost = max(0.0, (sol.objective - kinematic) / abs(kinematic)) if kinematic else 0.0
-    quintic_f = float(sol.times.sum() + np.abs(sol.q_target - ws.problem.q_start).sum())
-    return Straight(motion, cert, quintic_f, float(cost))
+    target = evaluate_target(ws, sol.q_target, config.objective)
+    return _as_straight(ws, config, target, sol.certificate, kinematic)
+
+
+def _as_straight(
+    ws: Workspace, config: PlannerConfig, target: Refined, cert: MotionCertificate, kinematic: float
+) -> Straight:
+    """The straight motion to a certified target (the default method's ``cert``), timed rest-to-rest."""
+    motion = timed_motion(ws, phase_vertices(ws.problem.q_start, target.q))
+    if len(cert.segments) != len(motion.segments):  # an arm that does not move: segments differ
+        cert = certify_motion(ws, motion, config.certification)
+    cost = max(0.0, (target.value - kinematic) / abs(kinematic)) if kinematic else 0.0
+    quintic_f = float(target.times.sum() + np.abs(target.q - ws.problem.q_start).sum())
+    return Straight(motion, cert, quintic_f, float(cost), target, kinematic)
+
+
+def _tightened(ws: Workspace, config: PlannerConfig, straight: Straight) -> Straight:
+    """``straight`` with its target tightened where its clearance constraint is active
+    (:func:`taccs.planning.certified.tightened`, as the default method does), once it is to be returned."""
+    if straight.target is None:
+        return straight
+    r, cert = tightened(ws, config, straight.target, straight.certificate, "eq8")
+    if r is straight.target:
+        return straight
+    return _as_straight(ws, config, r, cert, straight.kinematic)
+
+
+def _straight_values(straight: Straight) -> dict[str, float]:
+    return {
+        "straight_F": straight.quintic_f,
+        "straight_timed_F": objective_f(straight.motion),
+        "clearance_cost": straight.clearance_cost,
+    }
 
 
 def plan_viapoints(
@@ -134,11 +168,7 @@ def plan_viapoints(
     straight = _straight(ws, config, straight_rng) if vs.straight != "never" else None
     values: dict[str, float] = {}
     if straight is not None:
-        values = {
-            "straight_F": straight.quintic_f,
-            "straight_timed_F": objective_f(straight.motion),
-            "clearance_cost": straight.clearance_cost,
-        }
+        values = _straight_values(straight)
         if progress is not None:
             progress("straight", 1, values["straight_timed_F"])
         if vs.straight == "auto" and straight.clearance_cost <= vs.via_above:
@@ -148,6 +178,8 @@ def plan_viapoints(
                 100 * straight.clearance_cost,
                 100 * vs.via_above,
             )
+            straight = _tightened(ws, config, straight)
+            values = _straight_values(straight)
             return _solution(
                 ws, config, straight.motion, straight.certificate, {**values, "searched": 0.0}, {"targets": 0}
             )
@@ -181,6 +213,11 @@ def plan_viapoints(
         values["via_F"] = min(via)
     values["searched"] = 1.0
     candidates.sort(key=lambda c: c[0])
+    if straight is not None and candidates[0][2] == "straight":
+        # The straight motion is returned: tightened now (a lower F, so it stays the best).
+        straight = _tightened(ws, config, straight)
+        values.update(_straight_values(straight))
+        candidates[0] = (values["straight_timed_F"], straight.motion, "straight", straight.certificate)
     for _, motion, how, cert in candidates:
         if cert is None:
             cert = certify_motion(ws, motion, config.certification)
