@@ -15,13 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from taccs.case import load_case
-from taccs.planning.joint_space import (
-    ACCEPT_MINIMA,
-    ACCEPT_SAMPLES,
-    JointSpaceProblem,
-    project_arm2,
-    segment_configs,
-)
+from taccs.planning.arm2_projection import project_arm2
+from taccs.planning.joint_space import ACCEPT_MINIMA, ACCEPT_SAMPLES, JointSpaceProblem, segment_configs
 from taccs.planning.workspace import Workspace
 
 #: Central differences with this step [rad or s] (Coal's distances carry up to ~1e-8 m of GJK noise, which
@@ -187,18 +182,18 @@ def test_projection_keeps_an_arm2_joint_at_its_limit_on_its_own_side(
 def test_orientation_rows_have_finite_gradients_at_gimbal_lock() -> None:
     """At beta = +-pi/2, Eq. 2's alpha and gamma are not differentiable (0/0); their gradients are 0 there,
     never NaN (SLSQP would take a NaN row's step)."""
-    from taccs.planning.joint_space import _zyx_angles
+    from taccs.kinematics.pose import zyx_angles_with_gradients
 
     w = np.random.default_rng(0).normal(size=(6, 3))
     for beta in (np.pi / 2, -np.pi / 2):
         c, s = np.cos(beta), np.sin(beta)
         R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-        angles, grads = _zyx_angles(R, w)
+        angles, grads = zyx_angles_with_gradients(R, w)
         assert angles[1] == pytest.approx(beta)
         assert np.all(np.isfinite(grads))
     # Exactly singular (cos beta = 0 in floating point, as the solve's iterates can be): still finite.
     R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
-    assert np.all(np.isfinite(_zyx_angles(R, w)[1]))
+    assert np.all(np.isfinite(zyx_angles_with_gradients(R, w)[1]))
 
 
 @pytest.mark.parametrize("split", [(0.8, -0.3), (-1.2, 1.6), (0.0, 0.4)])

@@ -137,7 +137,7 @@ def test_layer1_branch_choice_is_best_on_case1(case1) -> None:
 
 def test_per_arm_values_equal_the_objective(case1) -> None:
     """The per-arm fast path of the screen equals Eq. 8 evaluated per combination with optimal times."""
-    from taccs.planning.refine import objective_value
+    from taccs.planning.target_value import objective_value
 
     ws = _workspace(case1)
     table = branch_table(ws, sample_poses(case1.bounds, 16, np.random.default_rng(1)))
@@ -435,8 +435,8 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
     follows while a round's target differs from the best so far (at most ``rescreens`` rounds)."""
     from taccs.planning import basins
     from taccs.planning.certified import Found
-    from taccs.planning.refine import Refined
     from taccs.planning.screening import Screen, Start
+    from taccs.planning.target_value import Refined
     from taccs.settings import PlannerConfig
 
     def found(value: float, kinematic: float) -> Found:
@@ -506,7 +506,7 @@ def test_near_pairs_meet_at_the_elbow_singularity() -> None:
     count as the target's own, its own pair first."""
     from taccs.case import load_case
     from taccs.planning.basins import near_pairs
-    from taccs.planning.refine import branch_of
+    from taccs.planning.target_value import branch_of
 
     case = load_case("sceneC_under_shelf")
     ws = _workspace(case)
@@ -526,7 +526,7 @@ def test_pair_sweep_leaves_a_basin_the_screens_starts_end_in() -> None:
     from taccs.planning.basins import pair_sweep
     from taccs.planning.certification import certify_target
     from taccs.planning.certified import Found
-    from taccs.planning.refine import evaluate_target
+    from taccs.planning.target_value import evaluate_target
 
     case = load_case("sceneC_under_shelf")
     ws, config = _workspace(case), case.planner_config
@@ -578,7 +578,7 @@ def test_a_step_refused_for_want_of_rows_is_solved_again(case1_ws, monkeypatch, 
         return refine.Refined(q=q, times=np.ones(2), value=float(q[0]), ok=True)
 
     monkeypatch.setattr(refine, "solve", solve)
-    monkeypatch.setattr(refine, "_close_rows", close_rows)
+    monkeypatch.setattr(refine, "close_rows", close_rows)
     monkeypatch.setattr(refine, "evaluate_target", evaluate)
     r = refine.refine_target(case1_ws, np.full(12, 5.0), ObjectiveSettings(), RefineSettings(), margin=0.001)
     if unseen:
@@ -615,7 +615,7 @@ def test_a_refinement_bound_to_end_below_a_value_stops_above_it_when_its_steps_g
         return refine.Refined(q=q, times=np.ones(2), value=float(q[0]), ok=True)
 
     monkeypatch.setattr(refine, "solve", solve)
-    monkeypatch.setattr(refine, "_close_rows", close_rows)
+    monkeypatch.setattr(refine, "close_rows", close_rows)
     monkeypatch.setattr(refine, "evaluate_target", evaluate)
     r = refine.refine_target(
         case1_ws, np.full(12, 5.0), ObjectiveSettings(), RefineSettings(), margin=0.001, bound=bound
@@ -631,7 +631,7 @@ def test_a_repair_asks_for_little_margin_first() -> None:
     from taccs.case import load_case
     from taccs.planning.certification import certify_target
     from taccs.planning.certified import certify_or_repair
-    from taccs.planning.refine import evaluate_target
+    from taccs.planning.target_value import evaluate_target
 
     case = load_case("sceneC_under_shelf")
     ws, config = _workspace(case), case.planner_config
@@ -693,7 +693,7 @@ def test_settled_sweep_false_sweeps_and_hops_only_where_the_rounds_never_agreed(
     other searches, and an unsettled target, keep them."""
     from taccs.planning import basins
     from taccs.planning.certified import Found
-    from taccs.planning.refine import Refined
+    from taccs.planning.target_value import Refined
     from taccs.settings import PlannerConfig
 
     config = PlannerConfig()
@@ -725,7 +725,8 @@ def test_tightening_an_active_clearance_lowers_F_and_stays_certified() -> None:
     0.1 % of F and certified, and that distance is less than 0.05 mm above the threshold."""
     from taccs.planning.certification import certify_target
     from taccs.planning.certified import tightened
-    from taccs.planning.refine import motion_clearance, refine_target
+    from taccs.planning.clearance_rows import motion_clearance
+    from taccs.planning.refine import refine_target
 
     ws, config, q = _tightening_setup("sceneC_under_shelf")
     threshold = ws.problem.clearance_threshold
@@ -746,7 +747,7 @@ def test_tightening_leaves_an_inactive_clearance_alone(monkeypatch) -> None:  # 
     ``tighten = 0`` it never refines."""
     from taccs.planning import certified
     from taccs.planning.certification import certify_target
-    from taccs.planning.refine import evaluate_target
+    from taccs.planning.target_value import evaluate_target
 
     def refuse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
         raise AssertionError("refined")

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from taccs.case import load_case
+from taccs.planning.clearance_rows import close_rows
 from taccs.planning.joint_space import segment_configs
-from taccs.planning.refine import _close_rows
 from taccs.planning.workspace import Workspace
 
 #: Samples per segment of the refinement's fine grid (RefineSettings.constraint_samples 17: 4 * 16 + 1).
@@ -57,7 +57,7 @@ def test_the_least_distance_is_located_between_the_samples(ws: Workspace) -> Non
     reach = 0.05
     dense, fine = _dense_minimum(ws, DIPPING_TARGET, reach)
     assert fine > dense + 2e-3, "the example must dip well below its samples"
-    least = _close_rows(ws, DIPPING_TARGET, FINE, reach)[1]
+    least = close_rows(ws, DIPPING_TARGET, FINE, reach)[1]
     assert least == pytest.approx(dense, abs=ATOL)
 
 
@@ -70,7 +70,7 @@ def test_the_least_distance_matches_a_dense_scan_near_the_obstacles(ws: Workspac
     q = DIPPING_TARGET + np.random.default_rng(seed).uniform(-0.15, 0.15, 12)
     reach = 0.05
     dense, _ = _dense_minimum(ws, q, reach)
-    least = _close_rows(ws, q, FINE, reach)[1]
+    least = close_rows(ws, q, FINE, reach)[1]
     if dense >= ws.problem.clearance_threshold + reach:
         assert least == pytest.approx(dense)
     elif dense < 0.0:  # overlapping shapes (a penetration depth, not smooth): flagged as colliding is enough

@@ -23,8 +23,10 @@ from taccs.kinematics.pose import frame2_params
 from taccs.planning.branches import branch_table
 from taccs.planning.certification import MotionCertificate
 from taccs.planning.certified import PUSH_DEPTH, Found, certified_best, certify_or_repair
-from taccs.planning.refine import Refined, branch_of, motion_clearance, refine_target
+from taccs.planning.clearance_rows import motion_clearance
+from taccs.planning.refine import refine_target
 from taccs.planning.screening import Screen, Start, pair_starts, screen_starts
+from taccs.planning.target_value import Refined, branch_of
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 

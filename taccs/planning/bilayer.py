@@ -47,9 +47,9 @@ from taccs.planning.direct import eq8_search
 from taccs.planning.finalize import Solution
 from taccs.planning.objectives import f_b2, f_b3
 from taccs.planning.pso import pso_minimize
-from taccs.planning.refine import branch_of, evaluate_target
 from taccs.planning.sampled_clearance import target_clear
 from taccs.planning.screening import Start, screen_starts
+from taccs.planning.target_value import branch_of, evaluate_target
 from taccs.planning.timing import best_times
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig

@@ -21,9 +21,8 @@ from numpy.typing import NDArray
 from scipy.stats import qmc
 
 from taccs.description.joints import ARM1, ARM2, N_JOINTS
-from taccs.kinematics.pose import frame2_pose
-from taccs.planning.joint_space import full_angle_range
-from taccs.planning.refine import objective_value
+from taccs.kinematics.pose import frame2_pose, full_angle_range
+from taccs.planning.target_value import objective_value
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings
 from taccs.trajectory.quintic import LIMIT_RTOL, min_duration

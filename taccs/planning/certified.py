@@ -22,18 +22,12 @@ from numpy.typing import NDArray
 
 from taccs.kinematics.self_motion import self_motion_variants
 from taccs.planning.certification import MotionCertificate, certify_target
+from taccs.planning.clearance_rows import close_rows_at, motion_clearance
 from taccs.planning.joint_space import ACCEPT_SAMPLES
-from taccs.planning.refine import (
-    Refined,
-    check_target,
-    close_rows_at,
-    evaluate_target,
-    motion_clearance,
-    objective_value,
-    refine_target,
-)
+from taccs.planning.refine import refine_target
 from taccs.planning.sampled_clearance import sampled_clear, sampled_distance
 from taccs.planning.screening import Start
+from taccs.planning.target_value import Refined, check_target, evaluate_target, objective_value
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, PlannerConfig
 

@@ -43,8 +43,8 @@ from taccs.errors import PlanningError
 from taccs.planning.basins import search_targets
 from taccs.planning.certified import Found, tightened
 from taccs.planning.finalize import Solution
-from taccs.planning.refine import branch_of
 from taccs.planning.screening import Screen, screen_starts
+from taccs.planning.target_value import branch_of
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 

@@ -20,10 +20,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from taccs.description.joints import ARM1, ARM2, ARMS, N_JOINTS
-from taccs.kinematics.ik import nearest_turn
-from taccs.kinematics.newton import newton_to_pose
+from taccs.kinematics.pose import full_angle_range, zyx_angles_with_gradients
 from taccs.kinematics.robot import FRAME1, FRAME2, FRAME3
 from taccs.kinematics.screws import skew
+from taccs.planning.arm2_projection import project_arm2
 from taccs.planning.objectives import f_s
 from taccs.planning.workspace import Workspace
 from taccs.settings import ObjectiveSettings, RefineSettings
@@ -34,8 +34,6 @@ __all__ = [
     "ACCEPT_MINIMA",
     "ACCEPT_SAMPLES",
     "JointSpaceProblem",
-    "full_angle_range",
-    "project_arm2",
     "segment_configs",
     "solve",
 ]
@@ -51,12 +49,6 @@ _ROW_GIVE = 0.25
 #: The frame-2 box is imposed this far inside its faces, so round-off never leaves it [m].
 _BOX_MARGIN = 1e-9
 _N_VAR = N_JOINTS + 2 + N_JOINTS
-#: The projection keeps the solve's own arm 2 (moved onto the pose) where the IK's nearest solution is farther
-#: than this from it (largest joint) [rad], if the Newton steps bring its FK within ``_SPLIT_FK_TOL`` [m].
-#: At the singular wrist the steps converge slowly (the pose error is second order along the tied joints):
-#: 2e-11 from a solve's 3e-11; the targets are checked against 1e-9.
-_SPLIT_JUMP = 1e-3
-_SPLIT_FK_TOL = 1e-10
 
 
 class _Kinematics:
@@ -203,7 +195,7 @@ class JointSpaceProblem:
         box = np.concatenate([p2 - self.box_lo, self.box_hi - p2])
         J_box = np.vstack([J2, -J2])
         if self.angle_rows.size:
-            angles, J_angles = _zyx_angles(T2[:3, :3], w[:6])
+            angles, J_angles = zyx_angles_with_gradients(T2[:3, :3], w[:6])
             k = self.angle_rows
             Ja = np.zeros((len(k), _N_VAR))
             Ja[:, :6] = J_angles[k]
@@ -304,33 +296,6 @@ class JointSpaceProblem:
         return self._evaluate(x)[1]
 
 
-def full_angle_range(bounds: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Whether each of the (alpha, beta, gamma) bounds (3, 2) spans its whole range (so it binds nothing)."""
-    return (bounds[:, 1] - bounds[:, 0]) >= np.array([2 * np.pi, np.pi, 2 * np.pi]) - 1e-9
-
-
-def _zyx_angles(R: NDArray[np.float64], w: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
-    """Eq. 2's (alpha, beta, gamma) of R = Rz(alpha) Ry(beta) Rx(gamma), and their gradients (3, k) with
-    respect to joints whose space axes are w (k, 3) (dR/dq_j = [w_j] R)."""
-    dR = skew(w) @ R  # (k, 3, 3): [w_j] R, column i is w_j x R[:, i]
-    x, y = R[0, 0], R[1, 0]
-    c2 = x * x + y * y
-    c = np.sqrt(c2)
-    alpha = np.arctan2(y, x)
-    beta = np.arctan2(-R[2, 0], c)
-    gamma = np.arctan2(R[2, 1], R[2, 2])
-    dx, dy = dR[:, 0, 0], dR[:, 1, 0]
-    # At beta = +-pi/2 (gimbal lock) alpha and gamma are not differentiable: 0/0 there. A NaN row would
-    # reach SLSQP (scene C's bi-layer came there), so the undefined gradients are 0 (the row locally flat).
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d_alpha = (x * dy - y * dx) / c2
-        dc = (x * dx + y * dy) / c
-        d_beta = (c * -dR[:, 2, 0] + R[2, 0] * dc) / (c2 + R[2, 0] ** 2)
-        d_gamma = (R[2, 2] * dR[:, 2, 1] - R[2, 1] * dR[:, 2, 2]) / (R[2, 1] ** 2 + R[2, 2] ** 2)
-    gradients = np.stack([d_alpha, d_beta, d_gamma])
-    return np.array([alpha, beta, gamma]), np.where(np.isfinite(gradients), gradients, 0.0)
-
-
 def segment_configs(
     qs: NDArray[np.float64], q: NDArray[np.float64], seg: ArrayLike, sigma: NDArray
 ) -> NDArray:
@@ -400,35 +365,3 @@ def solve(
     )
     p = prob.ws.problem
     return project_arm2(prob.ws, np.clip(res.x[:N_JOINTS], p.joint_lower, p.joint_upper))
-
-
-def project_arm2(ws: Workspace, q: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """q with arm 2 re-solved by the analytic IK for arm 1's frame-2 pose (nearest solution), or None.
-
-    The solutions are taken at their turns nearest q (:func:`taccs.kinematics.ik.nearest_turn`): a joint that
-    the solve left at -pi would otherwise come back at +pi, a motion the other way round (on scene C such
-    steps were refused one after another). Where the nearest solution is still more than ``_SPLIT_JUMP``
-    from q's arm 2 (its wrist at or near J5 = 0, where the IK's split between J4 and J6 is its own choice, or
-    arbitrary), q's arm 2 itself is moved onto the pose by Newton steps
-    (:func:`taccs.kinematics.newton.newton_to_pose`) and kept if that reaches ``_SPLIT_FK_TOL`` and is nearer:
-    on a random scene the IK's split moved arm-2 J4 and J6 by 1.5 rad in opposite directions at every step,
-    and every step was refused as dearer.
-    """
-    robot, p = ws.robot, ws.problem
-    T2 = robot.arm1.fk(q[ARM1])
-    goal = robot.arm2_target(T2, p.target)
-    sols = robot.arm2.ik(goal)
-    if len(sols) == 0:
-        return None
-    lo, hi = p.joint_lower[ARM2], p.joint_upper[ARM2]
-    sols = nearest_turn(sols, q[ARM2], lo, hi)
-    gap = np.abs(sols - q[ARM2]).sum(axis=1)
-    best = sols[np.argmin(gap)]
-    if np.abs(best - q[ARM2]).max() > _SPLIT_JUMP:
-        own, error = newton_to_pose(robot.arm2.screws, robot.arm2.home, goal, q[ARM2])
-        inside = np.all(own >= lo) and np.all(own <= hi)
-        if error < _SPLIT_FK_TOL and inside and np.abs(own - q[ARM2]).sum() < gap.min():
-            best = own
-    out = q.copy()
-    out[ARM2] = best
-    return out

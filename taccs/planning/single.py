@@ -39,9 +39,9 @@ from taccs.planning.certification import certify_target
 from taccs.planning.certified import tightened
 from taccs.planning.finalize import Solution
 from taccs.planning.pso import pso_minimize
-from taccs.planning.refine import branch_of, evaluate_target
 from taccs.planning.sampled_clearance import sampled_clear
 from taccs.planning.screening import Start, screen_starts
+from taccs.planning.target_value import branch_of, evaluate_target
 from taccs.planning.workspace import Workspace
 from taccs.settings import PlannerConfig
 from taccs.trajectory.quintic import ACCELERATION_PEAK_FACTOR, LIMIT_RTOL, VELOCITY_PEAK_FACTOR

@@ -46,7 +46,7 @@ from taccs.errors import PlanningError
 from taccs.planning.certification import MotionCertificate, certify_motion
 from taccs.planning.certified import tightened
 from taccs.planning.finalize import Solution
-from taccs.planning.refine import Refined, branch_of, evaluate_target
+from taccs.planning.target_value import Refined, branch_of, evaluate_target
 from taccs.planning.viapoints.arm_path import ArmSearch
 from taccs.planning.viapoints.targets import screen_targets
 from taccs.planning.viapoints.timing import eq8_value, objective_f, phase_vertices, timed_motion
