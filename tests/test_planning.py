@@ -451,7 +451,13 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
         return Screen([Start(np.zeros(12), 1.0, (0, 0), np.zeros(6))], search.samples, 1, 1)
 
     monkeypatch.setattr(basins, "screen_starts", fake_screen)
-    monkeypatch.setattr(basins, "certified_best", lambda *a, **k: found(rounds.pop(0), 3.0))
+    bounds: list[float] = []
+
+    def fake_best(*a, **k):  # noqa: ANN002, ANN003, ANN202
+        bounds.append(k["bound"])
+        return found(rounds.pop(0), 3.0)
+
+    monkeypatch.setattr(basins, "certified_best", fake_best)
     config = PlannerConfig()
     free = found(4.0, 4.0)  # the clearance costs nothing
     assert basins.rescreened(None, config, free, np.random.default_rng(0)) == (free, [])
@@ -469,9 +475,13 @@ def test_rescreen_only_where_the_clearance_costs_something_until_two_rounds_agre
     assert len(screens) == 1 and best.target.value == 5.0 and best.settled
     calls.clear()
     rounds[:] = [4.5, 4.2, 4.9, 4.0]  # never agree: ``rescreens`` rounds
+    bounds.clear()
     best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(calls) == len(screens) == config.search.rescreens and best.target.value == 4.2
     assert not best.settled
+    # Each round's refinements are bounded by the best value so far (they stop above it when they gain
+    # little).
+    assert bounds == [5.0, 4.5, 4.2]
     rounds[:] = [4.5, 4.2, 4.2001]  # the second round ended elsewhere, the third agreed: not settled
     best, screens = basins.rescreened(None, config, blocked, np.random.default_rng(0))
     assert len(screens) == 3 and best.target.value == 4.2 and not best.settled
@@ -769,3 +779,42 @@ def test_a_tighten_outside_zero_to_one_is_refused_by_name(value: float) -> None:
 
     with pytest.raises(ValueError, match=r"SearchSettings\.tighten must be"):
         SearchSettings(tighten=value)
+
+
+def test_certified_best_bounds_its_constrained_refinements(case1_ws, monkeypatch) -> None:
+    # certified_best(bound=b) hands b to every refinement with the clearance constraints (the pushes and
+    # the refinements from the starts), none to the kinematic ones; the default is no bound.
+    from taccs.planning import certified
+    from taccs.planning.screening import Start
+    from taccs.planning.target_value import Refined
+    from taccs.settings import PlannerConfig
+
+    seen = []
+
+    def fake_refine(ws, q0, objective, settings, **k):  # noqa: ANN001, ANN003, ANN202
+        seen.append((k.get("clearance", True), k.get("bound", np.inf)))
+        # The kinematic optimum is blocked (its motion collides), the constrained ones are not.
+        return Refined(q0 + (0.0 if k.get("clearance", True) else 1e-3), np.ones(2), 5.0, True)
+
+    monkeypatch.setattr(certified, "refine_target", fake_refine)
+    monkeypatch.setattr(certified, "motion_clearance", lambda ws, q, *a: 0.0 if q[0] > 1e-4 else 1.0)
+    monkeypatch.setattr(certified, "_clearest_variant", lambda ws, obj, r, kind: r.q)
+    monkeypatch.setattr(certified, "certify_or_repair", lambda ws, config, r, kind, repair=True: (_Ok(), r))
+    monkeypatch.setattr(certified, "sampled_clear", lambda ws, q, n: np.ones(len(q), dtype=bool))
+    monkeypatch.setattr(
+        certified, "evaluate_target", lambda ws, q, obj, kind: Refined(q, np.ones(2), 9.0, True)
+    )
+    starts = [Start(np.zeros(12), 9.0, (0, 0), np.zeros(6))]
+    for bound in (np.inf, 7.5):
+        seen.clear()
+        kwargs = {} if bound == np.inf else {"bound": bound}
+        found = certified.certified_best(
+            case1_ws, PlannerConfig(), starts, np.random.default_rng(0), **kwargs
+        )
+        assert found is not None and found.target.value == 5.0
+        assert [c for c, _ in seen] == [False, True, True]  # kinematic, push, from the start
+        assert [b for c, b in seen if c] == [bound, bound] and seen[0][1] == np.inf
+
+
+class _Ok:
+    ok = True

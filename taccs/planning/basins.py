@@ -147,7 +147,18 @@ def rescreened(
     for round_ in range(st.rescreens):
         again = screen_starts(ws, config.objective, search, rng, kind=kind)
         screens.append(again)
-        other = certified_best(ws, config, again.starts, rng, kind=kind, progress=progress, stage="rescreen")
+        # Bounded by the best so far: a refinement heading above it stops once its steps gain little (on
+        # case 1's bi-layer the rescreen's refinements, which end where the first round's did, took 2-3 s).
+        other = certified_best(
+            ws,
+            config,
+            again.starts,
+            rng,
+            kind=kind,
+            progress=progress,
+            stage="rescreen",
+            bound=found.target.value,
+        )
         if other is None:
             continue
         before = found.target.value

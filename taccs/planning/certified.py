@@ -79,6 +79,7 @@ def certified_best(
     kind: str = "eq8",
     progress: Progress | None = None,
     stage: str = "refine",
+    bound: float = np.inf,
 ) -> Found | None:
     """The best certified target reachable from the starts by refinement (or a start itself).
 
@@ -87,6 +88,10 @@ def certified_best(
     does not is refined again with the clearance constraints and goes back into the queue with its new value;
     a start is certified as it is. The first certified candidate is the best of the queue: nothing left has a
     lower value, and a constrained refinement is never better than the kinematic one it comes from.
+
+    ``bound``: an incumbent's value (a later round of a search, :func:`taccs.planning.basins.rescreened`):
+    the refinements with the clearance constraints stop once they are above it and gain little
+    (``refine_target(bound=...)``); what ends above it is still certified, and returned if it is the best.
 
     Returns:
         The target, its certificate and the least kinematic optimum, or None when nothing was certified.
@@ -124,7 +129,7 @@ def certified_best(
                     # A shallow collision: the blocked optimum itself, pushed out of it. The constrained
                     # optimum is often just beside the kinematic one (an obstacle across its sweep).
                     push = dataclasses.replace(config.refine, rounds=min(config.refine.rounds, _PUSH_ROUNDS))
-                    rc = refine_target(ws, q_push, obj, push, kind=kind, margin=margin)
+                    rc = refine_target(ws, q_push, obj, push, kind=kind, margin=margin, bound=bound)
                     count += 1
                     heapq.heappush(queue, (rc.value, count, "constrained", rc, k))
                 # Refined with the clearance from starts that lead to it (their constrained optima differ).
@@ -134,7 +139,9 @@ def certified_best(
                         break
                     n_constrained += 1
                     q0 = starts[j].q
-                    rc = refine_target(ws, q0, obj, config.refine, kind=kind, margin=margin, hint=r.q)
+                    rc = refine_target(
+                        ws, q0, obj, config.refine, kind=kind, margin=margin, hint=r.q, bound=bound
+                    )
                     count += 1
                     heapq.heappush(queue, (rc.value, count, "constrained", rc, j))
                 continue
