@@ -324,6 +324,15 @@ def test_auto_searches_via_points_and_returns_the_better_when_straight_is_poor(
     # With the cost below via_above the same poor straight motion is returned at once.
     lenient = _config(case1, via_above=0.7)
     assert _vp(plan_problem(case1_ws, lenient, "viapoints", seed=0))["searched"] == 0.0
+    # After the search the straight motion is tightened only where it is the best candidate or within 1 % of
+    # it: not here (the via-point motion is 0.5 below it); with no via-point motion found, it is.
+    tightened = []
+    monkeypatch.setattr(planner, "_tightened", lambda ws, config, st: tightened.append(st) or st)
+    plan_problem(case1_ws, cfg, "viapoints", seed=0)
+    assert tightened == []
+    monkeypatch.setattr(planner, "_search_targets", lambda *args: [])
+    plan = plan_problem(case1_ws, cfg, "viapoints", seed=0)
+    assert tightened == [poor] and np.allclose(plan.q_target, worst)
 
 
 def test_auto_searches_where_the_clearance_is_costly_and_returns_the_best() -> None:

@@ -60,6 +60,11 @@ logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, int, float], None]
 
+#: After the via-point search the straight motion is tightened (:func:`_tightened`) if it is the best
+#: candidate or within this fraction of the best: the tightening lowers F by a few tenths of a per cent at
+#: most (scene C's default: 0.27 %).
+_TIGHTEN_WITHIN = 0.01
+
 
 class Straight(NamedTuple):
     """The default method's straight motion as the via-point method uses it.
@@ -213,11 +218,13 @@ def plan_viapoints(
         values["via_F"] = min(via)
     values["searched"] = 1.0
     candidates.sort(key=lambda c: c[0])
-    if straight is not None and candidates[0][2] == "straight":
-        # The straight motion is returned: tightened now (a lower F, so it stays the best).
+    if straight is not None and values["straight_timed_F"] <= candidates[0][0] * (1.0 + _TIGHTEN_WITHIN):
+        # The straight motion is (or may become) the best: tightened now, then compared again.
         straight = _tightened(ws, config, straight)
         values.update(_straight_values(straight))
-        candidates[0] = (values["straight_timed_F"], straight.motion, "straight", straight.certificate)
+        k = next(i for i, c in enumerate(candidates) if c[2] == "straight")
+        candidates[k] = (values["straight_timed_F"], straight.motion, "straight", straight.certificate)
+        candidates.sort(key=lambda c: c[0])
     for _, motion, how, cert in candidates:
         if cert is None:
             cert = certify_motion(ws, motion, config.certification)
