@@ -45,6 +45,17 @@ def _m(values_mm: Sequence[float], offset_mm: Sequence[float] = (0.0, 0.0, 0.0))
     return (np.asarray(values_mm, dtype=float) - np.asarray(offset_mm, dtype=float)) / 1000.0
 
 
+#: Decimals of the generated inertial values (see :func:`_rounded`).
+_INERTIAL_DECIMALS = 12
+
+
+def _rounded(value):  # noqa: ANN001, ANN202 - a float or an array of them
+    """Rounded to 1e-12 (m, kg, kg m^2): the sums of the inertial block differ in their last bits between
+    CPUs (the SIMD paths of numpy's products), which would make the generated files machine-dependent."""
+    out = np.round(np.asarray(value, dtype=float), _INERTIAL_DECIMALS) + 0.0
+    return float(out) if out.ndim == 0 else out
+
+
 def _fmt(values: Sequence[float]) -> str:
     return " ".join(repr(float(v) + 0.0) for v in values)
 
@@ -108,12 +119,12 @@ def _link_xml(name: str, origin_mm: Sequence[float], colour: str) -> str:
         inertia += local + mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
     lines.append("    <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->")
     lines.append("    <inertial>")
-    lines.append(f'      <origin xyz="{_fmt(com)}" rpy="0.0 0.0 0.0"/>')
-    lines.append(f'      <mass value="{float(total)!r}"/>')
+    lines.append(f'      <origin xyz="{_fmt(_rounded(com))}" rpy="0.0 0.0 0.0"/>')
+    lines.append(f'      <mass value="{_rounded(total)!r}"/>')
     lines.append(
         "      <inertia "
         + " ".join(
-            f'{key}="{float(inertia[i, j]) + 0.0!r}"'
+            f'{key}="{_rounded(inertia[i, j])!r}"'
             for key, (i, j) in (
                 ("ixx", (0, 0)),
                 ("ixy", (0, 1)),

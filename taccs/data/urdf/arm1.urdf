@@ -11,8 +11,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.435" rpy="0.0 0.0 0.0"/>
-      <mass value="8.960000000000003"/>
-      <inertia ixx="0.12312533333333339" ixy="0.0" ixz="0.0" iyy="0.12312533333333339" iyz="0.0" izz="0.23893333333333347"/>
+      <mass value="8.96"/>
+      <inertia ixx="0.123125333333" ixy="0.0" ixz="0.0" iyy="0.123125333333" iyz="0.0" izz="0.238933333333"/>
     </inertial>
     <visual name="R1">
       <origin xyz="0.0 0.0 0.435" rpy="0.0 0.0 0.0"/>
@@ -27,9 +27,9 @@
   <link name="arm1_link1">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.08678571428571429 0.38571428571428573" rpy="0.0 0.0 0.0"/>
-      <mass value="76.95142709408982"/>
-      <inertia ixx="4.289207765686452" ixy="0.0" ixz="0.0" iyy="3.3327820118179066" iyz="-1.0303639044169866" izz="2.2030388727928005"/>
+      <origin xyz="0.0 0.086785714286 0.385714285714" rpy="0.0 0.0 0.0"/>
+      <mass value="76.95142709409"/>
+      <inertia ixx="4.289207765686" ixy="0.0" ixz="0.0" iyy="3.332782011818" iyz="-1.030363904417" izz="2.203038872793"/>
     </inertial>
     <visual name="R2">
       <origin xyz="0.0 0.0 0.27" rpy="0.0 0.0 0.0"/>
@@ -60,9 +60,9 @@
   <link name="arm1_link2">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.5500623844731979 0.747" rpy="0.0 0.0 0.0"/>
-      <mass value="213.21978281507788"/>
-      <inertia ixx="66.97292012789181" ixy="0.0" ixz="0.0" iyy="66.9544156350884" iyz="0.0" izz="4.198038675544573"/>
+      <origin xyz="0.0 0.550062384473 0.747" rpy="0.0 0.0 0.0"/>
+      <mass value="213.219782815078"/>
+      <inertia ixx="66.972920127892" ixy="0.0" ixz="0.0" iyy="66.954415635088" iyz="0.0" izz="4.198038675545"/>
     </inertial>
     <visual name="R4">
       <origin xyz="0.0 0.5725 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -102,9 +102,9 @@
   <link name="arm1_link3">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.04925675675675676 0.4767567567567568" rpy="0.0 0.0 0.0"/>
-      <mass value="135.58108583244396"/>
-      <inertia ixx="26.052145187445788" ixy="0.0" ixz="0.0" iyy="24.845090375746082" iyz="3.1839172902254624" izz="3.403468402185297"/>
+      <origin xyz="0.0 0.049256756757 0.476756756757" rpy="0.0 0.0 0.0"/>
+      <mass value="135.581085832444"/>
+      <inertia ixx="26.052145187446" ixy="0.0" ixz="0.0" iyy="24.845090375746" iyz="3.183917290225" izz="3.403468402185"/>
     </inertial>
     <visual name="R7">
       <origin xyz="0.0 0.2025 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -136,8 +136,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 1.26" rpy="0.0 0.0 0.0"/>
-      <mass value="43.972244053765614"/>
-      <inertia ixx="1.424700707342006" ixy="0.0" ixz="0.0" iyy="0.7123503536710029" iyz="0.0" izz="1.424700707342006"/>
+      <mass value="43.972244053766"/>
+      <inertia ixx="1.424700707342" ixy="0.0" ixz="0.0" iyy="0.712350353671" iyz="0.0" izz="1.424700707342"/>
     </inertial>
     <visual name="R9">
       <origin xyz="0.0 0.0 1.26" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -160,8 +160,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.135" rpy="0.0 0.0 0.0"/>
-      <mass value="15.884973164422831"/>
-      <inertia ixx="0.1894640461753622" ixy="0.0" ixz="0.0" iyy="0.1894640461753622" iyz="0.0" izz="0.18592566840298702"/>
+      <mass value="15.884973164423"/>
+      <inertia ixx="0.189464046175" ixy="0.0" ixz="0.0" iyy="0.189464046175" iyz="0.0" izz="0.185925668403"/>
     </inertial>
     <visual name="R10">
       <origin xyz="0.0 0.0 0.135" rpy="0.0 0.0 0.0"/>
@@ -183,9 +183,9 @@
   <link name="arm1_link6">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.0 0.43599999999999994" rpy="0.0 0.0 0.0"/>
-      <mass value="19.53263366884585"/>
-      <inertia ixx="0.29372360651474194" ixy="0.0" ixz="0.0" iyy="0.29372360651474194" iyz="0.0" izz="0.22861971077700624"/>
+      <origin xyz="0.0 0.0 0.436" rpy="0.0 0.0 0.0"/>
+      <mass value="19.532633668846"/>
+      <inertia ixx="0.293723606515" ixy="0.0" ixz="0.0" iyy="0.293723606515" iyz="0.0" izz="0.228619710777"/>
     </inertial>
     <visual name="R11">
       <origin xyz="0.0 0.0 0.436" rpy="0.0 0.0 0.0"/>

@@ -11,9 +11,9 @@
   <link name="arm2_link1">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.048214285714285716 0.2142857142857143" rpy="0.0 0.0 0.0"/>
-      <mass value="13.194689145077135"/>
-      <inertia ixx="0.22699409418906613" ixy="0.0" ixz="0.0" iyy="0.17637798755154127" iyz="-0.054529072487308566" izz="0.11658955236291055"/>
+      <origin xyz="0.0 0.048214285714 0.214285714286" rpy="0.0 0.0 0.0"/>
+      <mass value="13.194689145077"/>
+      <inertia ixx="0.226994094189" ixy="0.0" ixz="0.0" iyy="0.176377987552" iyz="-0.054529072487" izz="0.116589552363"/>
     </inertial>
     <visual name="R13">
       <origin xyz="0.0 0.0 0.15" rpy="0.0 0.0 0.0"/>
@@ -44,9 +44,9 @@
   <link name="arm2_link2">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.30628099173553724 0.41500000000000004" rpy="0.0 0.0 0.0"/>
-      <mass value="36.796846432966525"/>
-      <inertia ixx="3.588516587911224" ixy="0.0" ixz="0.0" iyy="3.5855384418514253" iyz="6.938893903907228e-18" izz="0.2255990669792467"/>
+      <origin xyz="0.0 0.306280991736 0.415" rpy="0.0 0.0 0.0"/>
+      <mass value="36.796846432967"/>
+      <inertia ixx="3.588516587911" ixy="0.0" ixz="0.0" iyy="3.585538441851" iyz="0.0" izz="0.225599066979"/>
     </inertial>
     <visual name="R15">
       <origin xyz="0.0 0.32 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -86,9 +86,9 @@
   <link name="arm2_link3">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.02736486486486487 0.2648648648648649" rpy="0.0 0.0 0.0"/>
-      <mass value="23.247785636564473"/>
-      <inertia ixx="1.378735519835528" ixy="0.0" ixz="0.0" iyy="1.3148555847551444" iyz="0.16849974651483637" izz="0.18011886326320603"/>
+      <origin xyz="0.0 0.027364864865 0.264864864865" rpy="0.0 0.0 0.0"/>
+      <mass value="23.247785636564"/>
+      <inertia ixx="1.378735519836" ixy="0.0" ixz="0.0" iyy="1.314855584755" iyz="0.168499746515" izz="0.180118863263"/>
     </inertial>
     <visual name="R18">
       <origin xyz="0.0 0.1125 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -120,8 +120,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.7" rpy="0.0 0.0 0.0"/>
-      <mass value="7.539822368615505"/>
-      <inertia ixx="0.07539822368615505" ixy="0.0" ixz="0.0" iyy="0.03769911184307753" iyz="0.0" izz="0.07539822368615505"/>
+      <mass value="7.539822368616"/>
+      <inertia ixx="0.075398223686" ixy="0.0" ixz="0.0" iyy="0.037699111843" iyz="0.0" izz="0.075398223686"/>
     </inertial>
     <visual name="R20">
       <origin xyz="0.0 0.0 0.7" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -144,8 +144,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
-      <mass value="2.7237608306623513"/>
-      <inertia ixx="0.010026844557875782" ixy="0.0" ixz="0.0" iyy="0.010026844557875782" iyz="0.0" izz="0.009839586000767746"/>
+      <mass value="2.723760830662"/>
+      <inertia ixx="0.010026844558" ixy="0.0" ixz="0.0" iyy="0.010026844558" iyz="0.0" izz="0.009839586001"/>
     </inertial>
     <visual name="R21">
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
@@ -168,8 +168,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.24225" rpy="0.0 0.0 0.0"/>
-      <mass value="3.350225821714692"/>
-      <inertia ixx="0.01555488910110746" ixy="0.0" ixz="0.0" iyy="0.01555488910110746" iyz="0.0" izz="0.012102690780944326"/>
+      <mass value="3.350225821715"/>
+      <inertia ixx="0.015554889101" ixy="0.0" ixz="0.0" iyy="0.015554889101" iyz="0.0" izz="0.012102690781"/>
     </inertial>
     <visual name="R22">
       <origin xyz="0.0 0.0 0.24225" rpy="0.0 0.0 0.0"/>

@@ -11,8 +11,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
-      <mass value="19.200000000000003"/>
-      <inertia ixx="0.2920000000000001" ixy="0.0" ixz="0.0" iyy="0.2920000000000001" iyz="0.0" izz="0.5120000000000002"/>
+      <mass value="19.2"/>
+      <inertia ixx="0.292" ixy="0.0" ixz="0.0" iyy="0.292" iyz="0.0" izz="0.512"/>
     </inertial>
     <visual name="R12">
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>

@@ -11,8 +11,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.435" rpy="0.0 0.0 0.0"/>
-      <mass value="8.960000000000003"/>
-      <inertia ixx="0.12312533333333339" ixy="0.0" ixz="0.0" iyy="0.12312533333333339" iyz="0.0" izz="0.23893333333333347"/>
+      <mass value="8.96"/>
+      <inertia ixx="0.123125333333" ixy="0.0" ixz="0.0" iyy="0.123125333333" iyz="0.0" izz="0.238933333333"/>
     </inertial>
     <visual name="R1">
       <origin xyz="0.0 0.0 0.435" rpy="0.0 0.0 0.0"/>
@@ -27,9 +27,9 @@
   <link name="arm1_link1">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.08678571428571429 0.38571428571428573" rpy="0.0 0.0 0.0"/>
-      <mass value="76.95142709408982"/>
-      <inertia ixx="4.289207765686452" ixy="0.0" ixz="0.0" iyy="3.3327820118179066" iyz="-1.0303639044169866" izz="2.2030388727928005"/>
+      <origin xyz="0.0 0.086785714286 0.385714285714" rpy="0.0 0.0 0.0"/>
+      <mass value="76.95142709409"/>
+      <inertia ixx="4.289207765686" ixy="0.0" ixz="0.0" iyy="3.332782011818" iyz="-1.030363904417" izz="2.203038872793"/>
     </inertial>
     <visual name="R2">
       <origin xyz="0.0 0.0 0.27" rpy="0.0 0.0 0.0"/>
@@ -60,9 +60,9 @@
   <link name="arm1_link2">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.5500623844731979 0.747" rpy="0.0 0.0 0.0"/>
-      <mass value="213.21978281507788"/>
-      <inertia ixx="66.97292012789181" ixy="0.0" ixz="0.0" iyy="66.9544156350884" iyz="0.0" izz="4.198038675544573"/>
+      <origin xyz="0.0 0.550062384473 0.747" rpy="0.0 0.0 0.0"/>
+      <mass value="213.219782815078"/>
+      <inertia ixx="66.972920127892" ixy="0.0" ixz="0.0" iyy="66.954415635088" iyz="0.0" izz="4.198038675545"/>
     </inertial>
     <visual name="R4">
       <origin xyz="0.0 0.5725 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -102,9 +102,9 @@
   <link name="arm1_link3">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.04925675675675676 0.4767567567567568" rpy="0.0 0.0 0.0"/>
-      <mass value="135.58108583244396"/>
-      <inertia ixx="26.052145187445788" ixy="0.0" ixz="0.0" iyy="24.845090375746082" iyz="3.1839172902254624" izz="3.403468402185297"/>
+      <origin xyz="0.0 0.049256756757 0.476756756757" rpy="0.0 0.0 0.0"/>
+      <mass value="135.581085832444"/>
+      <inertia ixx="26.052145187446" ixy="0.0" ixz="0.0" iyy="24.845090375746" iyz="3.183917290225" izz="3.403468402185"/>
     </inertial>
     <visual name="R7">
       <origin xyz="0.0 0.2025 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -136,8 +136,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 1.26" rpy="0.0 0.0 0.0"/>
-      <mass value="43.972244053765614"/>
-      <inertia ixx="1.424700707342006" ixy="0.0" ixz="0.0" iyy="0.7123503536710029" iyz="0.0" izz="1.424700707342006"/>
+      <mass value="43.972244053766"/>
+      <inertia ixx="1.424700707342" ixy="0.0" ixz="0.0" iyy="0.712350353671" iyz="0.0" izz="1.424700707342"/>
     </inertial>
     <visual name="R9">
       <origin xyz="0.0 0.0 1.26" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -160,8 +160,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.135" rpy="0.0 0.0 0.0"/>
-      <mass value="15.884973164422831"/>
-      <inertia ixx="0.1894640461753622" ixy="0.0" ixz="0.0" iyy="0.1894640461753622" iyz="0.0" izz="0.18592566840298702"/>
+      <mass value="15.884973164423"/>
+      <inertia ixx="0.189464046175" ixy="0.0" ixz="0.0" iyy="0.189464046175" iyz="0.0" izz="0.185925668403"/>
     </inertial>
     <visual name="R10">
       <origin xyz="0.0 0.0 0.135" rpy="0.0 0.0 0.0"/>
@@ -183,9 +183,9 @@
   <link name="arm1_link6">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.0 0.43599999999999994" rpy="0.0 0.0 0.0"/>
-      <mass value="19.53263366884585"/>
-      <inertia ixx="0.29372360651474194" ixy="0.0" ixz="0.0" iyy="0.29372360651474194" iyz="0.0" izz="0.22861971077700624"/>
+      <origin xyz="0.0 0.0 0.436" rpy="0.0 0.0 0.0"/>
+      <mass value="19.532633668846"/>
+      <inertia ixx="0.293723606515" ixy="0.0" ixz="0.0" iyy="0.293723606515" iyz="0.0" izz="0.228619710777"/>
     </inertial>
     <visual name="R11">
       <origin xyz="0.0 0.0 0.436" rpy="0.0 0.0 0.0"/>
@@ -214,8 +214,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
-      <mass value="19.200000000000003"/>
-      <inertia ixx="0.2920000000000001" ixy="0.0" ixz="0.0" iyy="0.2920000000000001" iyz="0.0" izz="0.5120000000000002"/>
+      <mass value="19.2"/>
+      <inertia ixx="0.292" ixy="0.0" ixz="0.0" iyy="0.292" iyz="0.0" izz="0.512"/>
     </inertial>
     <visual name="R12">
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
@@ -235,9 +235,9 @@
   <link name="arm2_link1">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.048214285714285716 0.2142857142857143" rpy="0.0 0.0 0.0"/>
-      <mass value="13.194689145077135"/>
-      <inertia ixx="0.22699409418906613" ixy="0.0" ixz="0.0" iyy="0.17637798755154127" iyz="-0.054529072487308566" izz="0.11658955236291055"/>
+      <origin xyz="0.0 0.048214285714 0.214285714286" rpy="0.0 0.0 0.0"/>
+      <mass value="13.194689145077"/>
+      <inertia ixx="0.226994094189" ixy="0.0" ixz="0.0" iyy="0.176377987552" iyz="-0.054529072487" izz="0.116589552363"/>
     </inertial>
     <visual name="R13">
       <origin xyz="0.0 0.0 0.15" rpy="0.0 0.0 0.0"/>
@@ -268,9 +268,9 @@
   <link name="arm2_link2">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.30628099173553724 0.41500000000000004" rpy="0.0 0.0 0.0"/>
-      <mass value="36.796846432966525"/>
-      <inertia ixx="3.588516587911224" ixy="0.0" ixz="0.0" iyy="3.5855384418514253" iyz="6.938893903907228e-18" izz="0.2255990669792467"/>
+      <origin xyz="0.0 0.306280991736 0.415" rpy="0.0 0.0 0.0"/>
+      <mass value="36.796846432967"/>
+      <inertia ixx="3.588516587911" ixy="0.0" ixz="0.0" iyy="3.585538441851" iyz="0.0" izz="0.225599066979"/>
     </inertial>
     <visual name="R15">
       <origin xyz="0.0 0.32 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -310,9 +310,9 @@
   <link name="arm2_link3">
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
-      <origin xyz="0.0 0.02736486486486487 0.2648648648648649" rpy="0.0 0.0 0.0"/>
-      <mass value="23.247785636564473"/>
-      <inertia ixx="1.378735519835528" ixy="0.0" ixz="0.0" iyy="1.3148555847551444" iyz="0.16849974651483637" izz="0.18011886326320603"/>
+      <origin xyz="0.0 0.027364864865 0.264864864865" rpy="0.0 0.0 0.0"/>
+      <mass value="23.247785636564"/>
+      <inertia ixx="1.378735519836" ixy="0.0" ixz="0.0" iyy="1.314855584755" iyz="0.168499746515" izz="0.180118863263"/>
     </inertial>
     <visual name="R18">
       <origin xyz="0.0 0.1125 0.0" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -344,8 +344,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.7" rpy="0.0 0.0 0.0"/>
-      <mass value="7.539822368615505"/>
-      <inertia ixx="0.07539822368615505" ixy="0.0" ixz="0.0" iyy="0.03769911184307753" iyz="0.0" izz="0.07539822368615505"/>
+      <mass value="7.539822368616"/>
+      <inertia ixx="0.075398223686" ixy="0.0" ixz="0.0" iyy="0.037699111843" iyz="0.0" izz="0.075398223686"/>
     </inertial>
     <visual name="R20">
       <origin xyz="0.0 0.0 0.7" rpy="-1.5707963267948966 0.0 0.0"/>
@@ -368,8 +368,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
-      <mass value="2.7237608306623513"/>
-      <inertia ixx="0.010026844557875782" ixy="0.0" ixz="0.0" iyy="0.010026844557875782" iyz="0.0" izz="0.009839586000767746"/>
+      <mass value="2.723760830662"/>
+      <inertia ixx="0.010026844558" ixy="0.0" ixz="0.0" iyy="0.010026844558" iyz="0.0" izz="0.009839586001"/>
     </inertial>
     <visual name="R21">
       <origin xyz="0.0 0.0 0.075" rpy="0.0 0.0 0.0"/>
@@ -392,8 +392,8 @@
     <!-- Mass and inertia are ASSUMED (uniform density); the paper gives none. -->
     <inertial>
       <origin xyz="0.0 0.0 0.24225" rpy="0.0 0.0 0.0"/>
-      <mass value="3.350225821714692"/>
-      <inertia ixx="0.01555488910110746" ixy="0.0" ixz="0.0" iyy="0.01555488910110746" iyz="0.0" izz="0.012102690780944326"/>
+      <mass value="3.350225821715"/>
+      <inertia ixx="0.015554889101" ixy="0.0" ixz="0.0" iyy="0.015554889101" iyz="0.0" izz="0.012102690781"/>
     </inertial>
     <visual name="R22">
       <origin xyz="0.0 0.0 0.24225" rpy="0.0 0.0 0.0"/>
