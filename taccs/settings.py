@@ -335,7 +335,8 @@ class ViaPointSettings:
             (:mod:`taccs.planning.viapoints.shortcut`).
         time_budget: no OMPL run starts after this wall time of the via-point search [s] (counted from the
             target screen, after the straight motion; a safety cap; results are reproducible when it does
-            not bind).
+            not bind). 60 s: at 20 s it bound on a slower machine (deck + wall and tunnel, seed 4 each: no
+            path after 7-8 runs; both found one in 41-44 s of CPU with 60 s).
         straight: the straight motion (the default method's, one screen round) and the via-point search:
             ``"auto"`` (default) plans the straight motion first and returns it at once when the clearance
             costs at most ``via_above`` of its objective; when it costs more, or no straight motion was
@@ -370,7 +371,7 @@ class ViaPointSettings:
     edge_samples: int = 3
     edge_step: float = 0.05
     shortcut_iterations: int = 150
-    time_budget: float = 20.0
+    time_budget: float = 60.0
     straight: str = "auto"
     via_above: float = 0.05
     straight_hops: int = 0
