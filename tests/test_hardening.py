@@ -465,3 +465,20 @@ def test_nothing_cites_reading_md_or_a_machine_path() -> None:
 def test_every_error_is_a_taccs_error() -> None:
     for cls in (CaseFileError, PlanFileError, PlanningError, CampaignSpecError):
         assert issubclass(cls, TaccsError)
+
+
+def test_a_plan_recorded_with_an_earlier_shipped_urdf_finds_the_shipped_robot(tmp_path) -> None:
+    # Before 01c6928 the shipped taccs.urdf carried inertial values to the last bit (CPU-dependent); its
+    # joints and collision geometry are the current file's, so a plan that records its SHA-256 (and no case to
+    # take the robot from) is checked against the shipped URDF. An unknown SHA-256 still finds no robot.
+    from types import SimpleNamespace
+
+    from taccs.planning.verify import _SHIPPED_URDF_EARLIER, _robot_for
+
+    gone = str(tmp_path / "gone.urdf")
+    robot, why = _robot_for(
+        SimpleNamespace(robot_urdf=gone, robot_sha256=next(iter(_SHIPPED_URDF_EARLIER))), None
+    )
+    assert robot is not None and why == ""
+    robot, why = _robot_for(SimpleNamespace(robot_urdf=gone, robot_sha256="0" * 64), None)
+    assert robot is None and "SHA-256" in why

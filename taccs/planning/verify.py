@@ -35,6 +35,10 @@ import numpy as np
 
 from taccs.planning.plan_document import _fail, read_document, verify_document
 
+#: SHA-256 of earlier versions of the shipped ``taccs.urdf`` whose joints and collision geometry are the
+#: current file's: before 01c6928 the generator wrote the inertial values to the last bit, which differed
+#: between CPUs (they are now rounded to 1e-12). A plan that records one is checked against the shipped URDF.
+_SHIPPED_URDF_EARLIER = frozenset({"eeb796a9603940202d7ce24cb7d12f12e17de09915693b9036e29e04a81f0526"})
 #: Samples per arm of the clearance re-check (Coal, about 0.3 ms each).
 RECHECK_SAMPLES = 33
 #: FK of q_target must reproduce the recorded target to this (rotation entries and metres).
@@ -129,13 +133,18 @@ def _robot_for(plan: Any, robot: Any) -> tuple[Any, str]:
     from taccs.kinematics.robot import load_robot
     from taccs.planning.result import file_sha256
 
+    shipped = urdf_path("taccs.urdf")
     candidates = []
     if plan.robot_urdf:
         candidates.append(Path(plan.robot_urdf))
-    candidates.append(urdf_path("taccs.urdf"))
+    candidates.append(shipped)
     for p in candidates:
         try:
-            if p.is_file() and (plan.robot_sha256 is None or file_sha256(p) == plan.robot_sha256):
+            if not p.is_file():
+                continue
+            if plan.robot_sha256 is None or file_sha256(p) == plan.robot_sha256:
+                return load_robot(p), ""
+            if p == shipped and plan.robot_sha256 in _SHIPPED_URDF_EARLIER:
                 return load_robot(p), ""
         except (OSError, ValueError):
             continue
