@@ -17,10 +17,16 @@ from taccs.planning.joint_space import segment_configs
 from taccs.planning.workspace import Workspace
 from taccs.settings import RefineSettings
 
-__all__ = ["close_rows", "close_rows_at", "motion_clearance"]
+__all__ = ["close_rows", "close_rows_at", "fine_samples", "motion_clearance"]
 
 #: Steps of the search for a pair's true minimum between the samples (:func:`_pair_minima`).
 _MINIMUM_STEPS = 4
+
+
+def fine_samples(settings: RefineSettings) -> int:
+    """Path samples per segment at which the refinement checks its steps' clearance: four per interval of
+    ``settings.constraint_samples`` (sigma 0 and 1 included)."""
+    return 4 * (settings.constraint_samples - 1) + 1
 
 
 def close_rows(
@@ -140,7 +146,7 @@ def close_rows_at(
 ) -> set[tuple[int, float, int]]:
     """Clearance rows at ``sigma`` of a segment and its two neighbours at the fine spacing: the pairs there
     closer than DI_thred + activation (for a certificate that failed near ``sigma``)."""
-    step = 1.0 / (4 * (settings.constraint_samples - 1))
+    step = 1.0 / (fine_samples(settings) - 1)
     sig = np.unique(np.clip([sigma - step, sigma, sigma + step], 0.0, 1.0))
     if segment == 0:
         sig = sig[sig > 0.0]
@@ -152,5 +158,5 @@ def close_rows_at(
 def motion_clearance(ws: Workspace, q: NDArray[np.float64], settings: RefineSettings, reach: float) -> float:
     """Least exact distance [m] along the two straight motions to target q at the refinement's fine samples,
     or DI_thred + ``reach`` if the motion stays farther than that from every obstacle."""
-    least = close_rows(ws, q, 4 * (settings.constraint_samples - 1) + 1, reach)[1]
+    least = close_rows(ws, q, fine_samples(settings), reach)[1]
     return min(least, ws.problem.clearance_threshold + reach)

@@ -33,7 +33,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from taccs.planning.clearance_rows import close_rows
+from taccs.planning.clearance_rows import close_rows, fine_samples
 from taccs.planning.joint_space import JointSpaceProblem, solve
 from taccs.planning.target_value import OBJECTIVES, Refined, evaluate_target
 from taccs.planning.workspace import Workspace
@@ -99,7 +99,7 @@ def refine_target(
         raise ValueError(f"kind must be one of {OBJECTIVES}, got {kind!r}")
     prob = JointSpaceProblem(ws, objective, kind, margin)
     q0 = np.asarray(q0, dtype=float).copy()
-    fine = 4 * (settings.constraint_samples - 1) + 1
+    fine = fine_samples(settings)
     # Round-off's room: the solves push a colliding start out to the accepted level itself, and land a hair
     # below it (a start so never got clear, and a repair never certified: scene C, viapoint_canopy_backwall).
     level = prob.accepted - _ROUND_OFF

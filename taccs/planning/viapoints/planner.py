@@ -46,7 +46,7 @@ from taccs.errors import PlanningError
 from taccs.planning.certification import MotionCertificate, certify_motion
 from taccs.planning.certified import tightened
 from taccs.planning.finalize import Solution
-from taccs.planning.target_value import Refined, branch_of, evaluate_target
+from taccs.planning.target_value import Refined, branch_of
 from taccs.planning.viapoints.arm_path import ArmSearch
 from taccs.planning.viapoints.targets import screen_targets
 from taccs.planning.viapoints.timing import eq8_value, objective_f, phase_vertices, timed_motion
@@ -117,7 +117,8 @@ def _straight(ws: Workspace, config: PlannerConfig, rng: np.random.Generator) ->
     # Both values are Eq. 8 under the quintic timing; the kinematic one is a lower bound of the straight
     # motions to the targets the default method saw, so the difference is what the obstacles cost.
     kinematic = sol.objectives.get("kinematic", {}).get("value", sol.objective)
-    target = evaluate_target(ws, sol.q_target, config.objective)
+    # The default method's target as its search left it (Eq. 8 at its closed-form times).
+    target = Refined(q=sol.q_target, times=sol.times, value=sol.objective, ok=True)
     return _as_straight(ws, config, target, sol.certificate, kinematic)
 
 
