@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from taccs._arrays import cross
+
 Array = NDArray[np.float64]
 
 #: Relative size below which a polynomial's leading coefficient counts as zero (the degree drops).
@@ -48,13 +50,6 @@ def dot(a: Array, b: Array) -> Array:
 def _clip(x, lo: float, hi: float):
     # np.clip's dispatch costs more than the arithmetic at these sizes.
     return np.minimum(np.maximum(x, lo), hi)
-
-
-def cross(a: Array, b: Array) -> Array:
-    """Cross products along the last axis (broadcasting), without ``np.cross``'s axis bookkeeping."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def norm(a: Array) -> Array:

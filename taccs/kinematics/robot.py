@@ -34,7 +34,14 @@ from taccs.kinematics.ik import (
     pose_solutions,
     solutions_array,
 )
-from taccs.kinematics.screws import check_transform, poe_fk, twist_from_pinocchio
+from taccs.kinematics.screws import (
+    PoeTables,
+    check_transform,
+    exp_twists,
+    poe_fk,
+    poe_tables,
+    twist_from_pinocchio,
+)
 
 #: The URDF shipped inside the package (``taccs/data/urdf/taccs.urdf``; ``urdf/taccs.urdf`` in a clone).
 DEFAULT_URDF = urdf_path("taccs.urdf")
@@ -118,7 +125,12 @@ class Arm:
             raise ValueError(
                 f"{self.name}: joint angles must be finite (NaN or inf found), got shape {q.shape}"
             )
-        return poe_fk(self.screws, self.home, q)
+        return poe_fk(self.screws, self.home, q, self._poe_tables)
+
+    @cached_property
+    def _poe_tables(self) -> PoeTables:
+        """The constants of the exponentials (:func:`taccs.kinematics.screws.poe_tables`), made once."""
+        return poe_tables(self.screws)
 
     def ik(self, T_ee_in_base: ArrayLike) -> NDArray[np.float64]:
         """All distinct IK solutions within the limits, angles in (-pi, pi] (Section 2).
@@ -425,13 +437,9 @@ class Robot:
         return np.concatenate([self.arm1.screws, np.concatenate([w2, v2], axis=1)])
 
     @cached_property
-    def _poe_tables(self) -> tuple[NDArray[np.float64], ...]:
-        """Per-joint constants of :meth:`joint_transforms`: w^, w^2, w x v, (w . v) w."""
-        w, v = self.space_screws[:, :3], self.space_screws[:, 3:]
-        W = np.zeros((12, 3, 3))
-        W[:, 0, 1], W[:, 0, 2], W[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
-        W[:, 1, 0], W[:, 2, 0], W[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
-        return W, W @ W, np.cross(w, v), np.einsum("ji,ji->j", w, v)[:, None] * w
+    def _poe_tables(self) -> PoeTables:
+        """Per-joint constants of :meth:`joint_transforms` (:func:`taccs.kinematics.screws.poe_tables`)."""
+        return poe_tables(self.space_screws)
 
     def joint_transforms(self, q12: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Cumulative products of exponentials of the 12 joints in frame 1 (Eqs. 4, 7), batched.
@@ -450,15 +458,8 @@ class Robot:
         q = np.atleast_2d(np.asarray(q12, dtype=float))
         if q.ndim != 2 or q.shape[1] != 12:
             raise ValueError(f"q12 must have shape (N, 12) or (12,), got {np.shape(q12)}")
-        W, W2, wxv, wwv = self._poe_tables
-        s, c = np.sin(q)[:, :, None, None], np.cos(q)[:, :, None, None]
-        rot = np.eye(3) + s * W + (1.0 - c) * W2  # Rodrigues, (N, 12, 3, 3)
-        # Translation of exp(xi q) (Eq. 4): (I - R) (w x v) + q w w^T v.
+        E = exp_twists(self._poe_tables, q)  # (N, 12, 4, 4)
         n = q.shape[0]
-        E = np.zeros((n, 12, 4, 4))
-        E[..., :3, :3] = rot
-        E[..., :3, 3] = wxv - (rot @ wxv[:, :, None])[..., 0] + q[:, :, None] * wwv
-        E[..., 3, 3] = 1.0
         T = np.empty((n, 13, 4, 4))
         T[:, 0] = np.eye(4)
         T[:, 1] = E[:, 0]

@@ -11,9 +11,12 @@ Transforms are named for their frames: ``T_b_in_a`` is the pose of frame ``b`` e
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from taccs._arrays import cross
 from taccs.errors import InvalidTransformError
 
 #: Tolerance of the SE(3) checks on ``R^T R - I``, ``det R - 1`` and the bottom row (dimensionless).
@@ -95,7 +98,7 @@ def exp_twist(screw: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
     w, v = screw[..., :3], screw[..., 3:]
     theta = np.asarray(theta, dtype=float)
     R = exp_rotation(w, theta)
-    wxv = np.cross(w, v)
+    wxv = cross(w, v)
     p = (
         wxv
         - np.einsum("...ij,...j->...i", R, wxv)
@@ -108,28 +111,61 @@ def exp_twist(screw: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def poe_fk(screws: ArrayLike, home: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
+class PoeTables(NamedTuple):
+    """Per-joint constants of Eq. 4's exponentials for n screws ``[w; v]``: ``w^`` and ``w^2`` (n, 3, 3),
+    ``w x v`` and ``(w . v) w`` (n, 3). Made once per arm (:func:`poe_tables`): they are most of an
+    exponential's cost on one configuration."""
+
+    W: NDArray[np.float64]
+    W2: NDArray[np.float64]
+    wxv: NDArray[np.float64]
+    wwv: NDArray[np.float64]
+
+
+def poe_tables(screws: ArrayLike) -> PoeTables:
+    """The :class:`PoeTables` of screw axes ``[w; v]`` (n, 6) with unit ``w``."""
+    screws = np.asarray(screws, dtype=float)
+    w, v = screws[:, :3], screws[:, 3:]
+    W = skew(w)
+    return PoeTables(W, W @ W, cross(w, v), np.einsum("ji,ji->j", w, v)[:, None] * w)
+
+
+def exp_twists(tables: PoeTables, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Every joint's exponential ``exp(xi_i q_i)`` (Eq. 4) for angles q (N, n) [rad]: shape (N, n, 4, 4)."""
+    s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+    rot = np.eye(3) + s * tables.W + (1.0 - c) * tables.W2  # Rodrigues
+    out = np.zeros(q.shape + (4, 4))
+    out[..., :3, :3] = rot
+    # (I - R) (w x v) + q w w^T v
+    out[..., :3, 3] = tables.wxv - (rot @ tables.wxv[:, :, None])[..., 0] + q[..., None] * tables.wwv
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def poe_fk(
+    screws: ArrayLike, home: ArrayLike, q: ArrayLike, tables: PoeTables | None = None
+) -> NDArray[np.float64]:
     """Product-of-exponentials forward kinematics ``T(q) = exp(xi_1 q_1) ... exp(xi_n q_n) M`` (Eqs. 4, 7).
 
     Args:
         screws: space-frame screw axes ``[w; v]``, shape (n, 6).
         home: pose ``M`` of the end frame at ``q = 0``, shape (4, 4).
         q: joint angles [rad], shape (n,) or (N, n).
+        tables: ``poe_tables(screws)``, if the caller keeps them (an arm does: :class:`PoeTables`).
 
     Returns:
         end-frame pose(s) in the base frame, shape (4, 4) or (N, 4, 4).
     """
-    screws = np.asarray(screws, dtype=float)
     home = np.asarray(home, dtype=float)
     q = np.asarray(q, dtype=float)
     single = q.ndim == 1
     qb = np.atleast_2d(q)
-    n = screws.shape[0]
+    tables = poe_tables(screws) if tables is None else tables
+    n = tables.W.shape[0]
     if qb.shape[-1] != n:
         raise ValueError(f"q has {qb.shape[-1]} joints per row, the screws describe {n}")
-    # Every joint's exponential in one call, then the chain (the 12-joint Robot.fk of one configuration went
-    # from 443 to 100 us against one exp_twist call per joint).
-    E = exp_twist(screws, qb)  # (N, n, 4, 4)
+    # Every joint's exponential in one call, then the chain.
+    E = exp_twists(tables, qb)  # (N, n, 4, 4)
     T = E[:, 0]
     for i in range(1, n):
         T = T @ E[:, i]
@@ -177,7 +213,7 @@ def space_jacobian(screws: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
         p = T[:, :3, 3]
         w = R @ screws[i, :3]
         J[:, :3, i] = w
-        J[:, 3:, i] = R @ screws[i, 3:] + np.cross(p, w)
+        J[:, 3:, i] = R @ screws[i, 3:] + cross(p, w)
         T = T @ exp_twist(screws[i], qb[:, i])
     return J[0] if single else J
 
