@@ -124,9 +124,7 @@ class PairDistances:
 
     def all_distances(self, q: ArrayLike) -> NDArray[np.float64]:
         """Exact distances of every pair at configurations q (N, 12) [rad]: shape (N, P) [m]."""
-        q = np.asarray(q, dtype=float)
-        if q.ndim != 2 or q.shape[1] != N_JOINTS or not np.all(np.isfinite(q)):
-            raise ValueError(f"q must be finite with shape (N, {N_JOINTS}), got {np.shape(q)}")
+        q = self._checked(q)
         out = np.empty((q.shape[0], len(self.pairs)))
         if q.shape[0] == 0:
             return out
@@ -166,16 +164,55 @@ class PairDistances:
             ``(d, g)``: distances (N, P) [m] (negative when the shapes overlap) and gradients (N, P, 12)
             [m/rad] (None when ``gradient`` is False).
         """
-        q = np.asarray(q, dtype=float)
-        if q.ndim != 2 or q.shape[1] != N_JOINTS or not np.all(np.isfinite(q)):
-            raise ValueError(f"q must be finite with shape (N, {N_JOINTS}), got {np.shape(q)}")
+        q = self._checked(q)
         n, n_pairs = q.shape[0], len(self.pairs)
         sel = np.ones((n, n_pairs), dtype=bool) if select is None else np.asarray(select, dtype=bool)
         d = np.full((n, n_pairs), np.inf)
         g = np.zeros((n, n_pairs, N_JOINTS)) if gradient else None
         ht, hc = np.nonzero(sel)  # row-major: the hits of each configuration together
-        if ht.size == 0:
-            return d, g
+        if ht.size:
+            d[ht, hc], gr = self._rows(q, ht, hc, gradient)
+            if gradient:
+                g[ht, hc] = gr
+        return d, g
+
+    def evaluate_rows(
+        self, q: ArrayLike, config: ArrayLike, pair: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Distances and gradients of R (configuration, pair) rows: what :meth:`evaluate` gives at
+        ``select[config, pair]``, without its (N, P) and (N, P, 12) arrays.
+
+        Args:
+            q: configurations, shape (N, 12) [rad].
+            config: each row's configuration (index into q), shape (R,).
+            pair: each row's pair (column of :attr:`pairs`), shape (R,); no (config, pair) twice.
+
+        Returns:
+            ``(d, g)``: shapes (R,) [m] and (R, 12) [m/rad].
+        """
+        q = self._checked(q)
+        config, pair = np.asarray(config, dtype=np.intp), np.asarray(pair, dtype=np.intp)
+        if config.size == 0:
+            return np.zeros(0), np.zeros((0, N_JOINTS))
+        # The queries in :meth:`evaluate`'s order (by configuration, then pair): Coal's per-pair solvers keep
+        # state from one query to the next, so another order could differ in the last bits.
+        order = np.lexsort((pair, config))
+        d, g = self._rows(q, config[order], pair[order], True)
+        out_d, out_g = np.empty_like(d), np.empty_like(g)
+        out_d[order], out_g[order] = d, g
+        return out_d, out_g
+
+    def _checked(self, q: ArrayLike) -> NDArray[np.float64]:
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != N_JOINTS or not np.all(np.isfinite(q)):
+            raise ValueError(f"q must be finite with shape (N, {N_JOINTS}), got {np.shape(q)}")
+        return q
+
+    def _rows(
+        self, q: NDArray[np.float64], ht: NDArray[np.intp], hc: NDArray[np.intp], gradient: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """Distances (R,) and, with ``gradient``, gradients (R, 12) of the rows (configuration ``ht``, pair
+        ``hc``), queried in the given order (those of one configuration together)."""
         model, data, geom, gdata = self._model, self._data, self._geom, self._gdata
         results = self._results
         qp = self._pinocchio_q(q)
@@ -203,31 +240,31 @@ class PairDistances:
                     # A view of the result's memory: the next query of the same pair overwrites it.
                     overlap.append(i)
                     overlap.append(res.normal.copy())
-        d[ht, hc] = dist
-        if gradient:
-            xy = np.array(points).reshape(-1, 2, 3)
-            if self._any_swap:
-                xy = np.where(self._swap[hc][:, None, None], xy[:, ::-1], xy)
-            x = xy[:, 0]
-            diff = x - xy[:, 1]
-            norm = np.sqrt(np.einsum("ka,ka->k", diff, diff))
-            # Apart: d grows along x - y. Overlapping: Coal's normal points from the robot part to the
-            # obstacle, so the penetration shrinks when the part moves against it.
-            apart = (np.array(dist) > 0.0) & (norm > 1e-12)
-            # m = (n, x x n): n . (w_j x x + v_j) = (x x n) . w_j + n . v_j = m . J_j for every joint j
-            # (J_j = [v_j; w_j], Pinocchio's order), masked to the moving ones.
-            m = np.empty((len(dist), 6))
-            n_ = m[:, :3]
-            n_[:] = diff / np.where(apart, norm, 1.0)[:, None]
-            if not apart.all():
-                normal = dict(zip(overlap[::2], overlap[1::2], strict=True))
-                for i in np.flatnonzero(~apart).tolist():
-                    n_[i] = -normal[i]
-            m[:, 3] = x[:, 1] * n_[:, 2] - x[:, 2] * n_[:, 1]
-            m[:, 4] = x[:, 2] * n_[:, 0] - x[:, 0] * n_[:, 2]
-            m[:, 5] = x[:, 0] * n_[:, 1] - x[:, 1] * n_[:, 0]
-            J = np.array(jac)[row]
-            if not self._q_identity:
-                J = J[:, :, self._q_index]  # Jacobian columns in q12's order
-            g[ht, hc] = np.einsum("ka,kaj->kj", m, J) * self._moving_mask[hc]
-        return d, g
+        d = np.array(dist)
+        if not gradient:
+            return d, None
+        xy = np.array(points).reshape(-1, 2, 3)
+        if self._any_swap:
+            xy = np.where(self._swap[hc][:, None, None], xy[:, ::-1], xy)
+        x = xy[:, 0]
+        diff = x - xy[:, 1]
+        norm = np.sqrt(np.einsum("ka,ka->k", diff, diff))
+        # Apart: d grows along x - y. Overlapping: Coal's normal points from the robot part to the
+        # obstacle, so the penetration shrinks when the part moves against it.
+        apart = (d > 0.0) & (norm > 1e-12)
+        # m = (n, x x n): n . (w_j x x + v_j) = (x x n) . w_j + n . v_j = m . J_j for every joint j
+        # (J_j = [v_j; w_j], Pinocchio's order), masked to the moving ones.
+        m = np.empty((len(dist), 6))
+        n_ = m[:, :3]
+        n_[:] = diff / np.where(apart, norm, 1.0)[:, None]
+        if not apart.all():
+            normal = dict(zip(overlap[::2], overlap[1::2], strict=True))
+            for i in np.flatnonzero(~apart).tolist():
+                n_[i] = -normal[i]
+        m[:, 3] = x[:, 1] * n_[:, 2] - x[:, 2] * n_[:, 1]
+        m[:, 4] = x[:, 2] * n_[:, 0] - x[:, 0] * n_[:, 2]
+        m[:, 5] = x[:, 0] * n_[:, 1] - x[:, 1] * n_[:, 0]
+        J = np.array(jac)[row]
+        if not self._q_identity:
+            J = J[:, :, self._q_index]  # Jacobian columns in q12's order
+        return d, np.einsum("ka,kaj->kj", m, J) * self._moving_mask[hc]

@@ -101,22 +101,20 @@ def _pair_minima(
     Near an obstacle's edge the distance along a segment has a kink (a V), where parabolic interpolation
     converges slowly: the bracket is cut instead where the tangents at its ends meet (exact for a V, and
     superlinear on a smooth minimum), the slope being Coal's gradient along the segment. All K minima are
-    searched at once, one batch of :meth:`~taccs.collision.pair_gradients.PairDistances.evaluate` per step.
+    searched at once, one batch of :meth:`~taccs.collision.pair_gradients.PairDistances.evaluate_rows` per
+    step.
     """
     qs = ws.problem.q_start
     stroke = np.zeros(N_JOINTS)
     arm = ARM1 if seg == 0 else ARM2
     stroke[arm] = q[arm] - qs[arm]  # d config / d sigma on this segment
     k = i_min.size
-    select = np.zeros((3 * k, len(ws.pairs)), dtype=bool)
-    select[np.arange(3 * k), np.tile(c_min, 3)] = True
 
     def value_slope(s: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         n = s.size
-        rows = np.arange(n)
-        dist, grad = ws.pairs.evaluate(segment_configs(qs, q, seg, s), select[:n], gradient=True)
-        cols = np.tile(c_min, n // k)
-        return dist[rows, cols], grad[rows, cols] @ stroke
+        configs = segment_configs(qs, q, seg, s)
+        dist, grad = ws.pairs.evaluate_rows(configs, np.arange(n), np.tile(c_min, n // k))
+        return dist, grad @ stroke
 
     last = len(sig) - 1
     x3 = np.concatenate([sig[np.maximum(i_min - 1, 0)], sig[i_min], sig[np.minimum(i_min + 1, last)]])

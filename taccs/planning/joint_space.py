@@ -105,7 +105,7 @@ class JointSpaceProblem:
         self.accepted_minima = p.clearance_threshold + ACCEPT_MINIMA * margin
         self.rows: list[tuple[int, float, int]] = []  # (segment, sigma, pair index) of each clearance row
         self.row_levels = np.zeros(0)  # the distance each row asks for [m]
-        self._layout = _RowLayout(self.rows, len(ws.pairs))
+        self._layout = _RowLayout(self.rows)
         self._linear = self._linear_rows()
         self._cache_x: NDArray | None = None
         self._cache: tuple | None = None
@@ -228,7 +228,7 @@ class JointSpaceProblem:
         self.rows = list(rows)
         self.row_levels = np.full(len(self.rows), self.level)
         self._cache_x = None
-        self._layout = _RowLayout(self.rows, len(self.ws.pairs))
+        self._layout = _RowLayout(self.rows)
         if self.rows:
             d = self._row_distances(q)[0]
             lowered = (self.accepted - self.accepted_minima) * np.array([r in minima for r in self.rows])
@@ -245,10 +245,10 @@ class JointSpaceProblem:
         if n == 0:
             return np.zeros(0), np.zeros((0, _N_VAR))
         lay = self._layout
-        d, g = self.ws.pairs.evaluate(lay.configs(self.qs, q), lay.select)
+        d, g = self.ws.pairs.evaluate_rows(lay.configs(self.qs, q), lay.config, lay.pair)
         J = np.zeros((n, _N_VAR))
-        J[:, :N_JOINTS] = lay.chain * g[lay.config, lay.pair]
-        return d[lay.config, lay.pair], J
+        J[:, :N_JOINTS] = lay.chain * g
+        return d, J
 
     def _linear_rows(self) -> NDArray[np.float64]:
         """The rows of the slack, time and T_max constraints (49, 26); only the acceleration rows' t entries
@@ -308,14 +308,14 @@ def segment_configs(
 
 
 class _RowLayout:
-    """Where the clearance rows (segment, sigma, pair) sit in one batch of Coal queries: the distinct
-    (segment, sigma) configurations, the pairs each needs, and each row's chain rule (d config / d q).
+    """Where the clearance rows (segment, sigma, pair) sit in one batch of Coal queries
+    (:meth:`~taccs.collision.pair_gradients.PairDistances.evaluate_rows`): the distinct (segment, sigma)
+    configurations, each row's configuration and pair, and each row's chain rule (d config / d q).
 
-    Made once per solve (:meth:`JointSpaceProblem.set_rows`): every SLSQP iteration reuses it, and the rows'
-    distances and gradients are gathered with it by fancy indexing rather than a loop over the rows.
+    Made once per solve (:meth:`JointSpaceProblem.set_rows`): every SLSQP iteration reuses it.
     """
 
-    def __init__(self, rows: list[tuple[int, float, int]], n_pairs: int) -> None:
+    def __init__(self, rows: list[tuple[int, float, int]]) -> None:
         keys: dict[tuple[int, float], int] = {}
         for seg, sigma, _ in rows:
             keys.setdefault((seg, sigma), len(keys))
@@ -324,8 +324,6 @@ class _RowLayout:
         #: Each row's configuration (index into the distinct ones) and pair.
         self.config = np.array([keys[(seg, sigma)] for seg, sigma, _ in rows], dtype=np.intp)
         self.pair = np.array([pair for _, _, pair in rows], dtype=np.intp)
-        self.select = np.zeros((len(keys), n_pairs), dtype=bool)
-        self.select[self.config, self.pair] = True
         # d config / d q of each row: segment 0 moves arm 1 by sigma (arm 2 at its start); segment 1 has
         # arm 1 at its target and moves arm 2 by sigma.
         row_seg = self.seg[self.config]
