@@ -1,24 +1,26 @@
-"""Benchmark the planners: median wall and CPU time of the bi-layer (Algorithm A2) and single (Algorithm A1).
+"""Benchmark the planners: median wall and CPU time of the default method, single (A1) and bi-layer (A2).
 
-Runs both methods on both cases over ``--seeds`` seeds (after ``--warmup`` untimed runs per case, so caches
-and lazy imports do not count), prints per case and method the median, min and max wall time, the median
-process CPU time (``time.process_time``: all threads of this process; on a shared machine it is the steadier
-number), the F distribution (min / median / max of Table 4's F = T + Path) and the layer-1 re-runs, then the
-single / bi-layer ratio and the bi-layer's reduction (mu_s - mu_b) / mu_s of the medians, and the project's
-floors:
+Runs ``--methods`` (default: direct, single, bilayer) on the cases over ``--seeds`` seeds (after ``--warmup``
+untimed runs per case, so caches and lazy imports do not count), prints per case and method the median, min
+and max wall time, the median process CPU time (``time.process_time``: all threads of this process; on a
+shared machine it is the steadier number) and the F distribution (min / median / max of Table 4's F = T +
+Path), then the single / bi-layer ratio beside the paper's Table 3 (information: the polished bi-layer
+refines its layer 1 to the Eq. 11 optimum and is not faster than single), and the time targets of the
+planner-core issue on the first case: default <= 0.5 s, single <= 1 s, bi-layer <= 0.3 s (median).
 
-- bi-layer median <= 1 s on the first case (case 1),
-- single median <= 5 s on the first case,
-- bi-layer at least 60 % faster than single on every case (median reduction >= 60 %; the paper's Table 3:
-  72.43 %, 63.64 %).
+The machine is calibrated first: the median time of Coal's bare ``pin.computeDistances`` loop over case 1's
+196 robot-obstacle pairs at 200 random configurations, beside :data:`REFERENCE_COAL_US` (the machine the
+README's times were measured on). The medians scaled by that ratio are printed beside the targets as an
+estimate of what the reference machine would take (C++ speed is a fair but not an exact proxy: the planner is
+mostly Python).
 
-Each floor prints PASS or FAIL for wall and for CPU time; the exit code is 0 regardless (a benchmark, not a
+Each target prints PASS or FAIL for wall and for CPU time; the exit code is 0 regardless (a benchmark, not a
 test). OpenBLAS may start threads that spin on small products; ``OPENBLAS_NUM_THREADS=1`` in the environment
 often lowers the CPU time on a 2-core machine (the script prints the setting it ran with).
 
 Example::
 
-    python scripts/bench_plan.py --seeds 7
+    OPENBLAS_NUM_THREADS=1 python scripts/bench_plan.py --cases configs/case1.yaml --seeds 10
 """
 
 from __future__ import annotations
@@ -38,10 +40,30 @@ from taccs.results.tables import PAPER_TABLE3, reduction
 _REPO = Path(__file__).resolve().parents[1]
 _DEFAULT_CASES = [str(_REPO / "configs" / "case1.yaml"), str(_REPO / "configs" / "case2.yaml")]
 
-#: Floors: bi-layer and single medians on the first case [s]; least median reduction on every case [%].
-BILAYER_FLOOR_S = 1.0
-SINGLE_FLOOR_S = 5.0
-REDUCTION_FLOOR_PCT = 60.0
+#: The planner-core issue's median wall-time targets on the first case (case 1) [s].
+TARGETS_S = {"direct": 0.5, "single": 1.0, "bilayer": 0.3}
+#: Coal's bare pin.computeDistances loop on case 1's 196 pairs on the README's machine [us per configuration].
+REFERENCE_COAL_US = 99.5
+
+
+def _coal_us_per_config(n: int = 200, repeat: int = 5) -> float:
+    """Median over ``repeat`` rounds of Coal's bare distance loop on case 1 [us per configuration]."""
+    import numpy as np
+    import pinocchio as pin
+
+    from taccs.collision.reference import reference_model
+
+    case = load_case(_REPO / "configs" / "case1.yaml")
+    ref = reference_model(case)
+    q = np.random.default_rng(0).uniform(case.joint_lower, case.joint_upper, (n, 12))
+    model, data, geom, gdata = ref.model, ref.data, ref._obs_geom, ref._obs_gdata
+    rounds = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for row in q:
+            pin.computeDistances(model, data, geom, gdata, row)
+        rounds.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(rounds)
 
 
 def _plan(case: Any, method: str, seed: int) -> Any:
@@ -57,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--cases", nargs="+", default=_DEFAULT_CASES, help="case files; floors apply to the first"
     )
+    parser.add_argument(
+        "--methods", nargs="+", default=list(TARGETS_S), choices=list(METHODS), help="methods to time"
+    )
     parser.add_argument("--seeds", type=int, default=7, help="timed seeds per case and method (default 7)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--warmup", type=int, default=1, help="untimed runs per case before timing")
@@ -65,18 +90,24 @@ def main(argv: list[str] | None = None) -> int:
 
     cases = [load_case(p) for p in args.cases]
     print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}")
+    coal_us = _coal_us_per_config()
+    scale = REFERENCE_COAL_US / coal_us
+    print(
+        f"calibration: Coal's bare loop {coal_us:.1f} us per configuration (reference machine "
+        f"{REFERENCE_COAL_US:g} us): this machine runs C++ at {scale:.2f}x the reference's speed"
+    )
     times: dict[tuple[str, str], list[float]] = {}
     cpu: dict[tuple[str, str], list[float]] = {}
     F: dict[tuple[str, str], list[float]] = {}
     restarts: dict[tuple[str, str], int] = {}
     for case in cases:
         for w in range(args.warmup):
-            for method in METHODS:
+            for method in args.methods:
                 try:
                     _plan(case, method, 10_000 + w)
                 except Exception as exc:  # noqa: BLE001 - a warm-up only has to touch the caches
                     print(f"{case.name} {method:8s} warm-up {w}: failed ({type(exc).__name__}); continuing")
-        for method in METHODS:
+        for method in args.methods:
             key = (case.name, method)
             for s in range(args.seed, args.seed + args.seeds):
                 t0, c0 = time.perf_counter(), time.process_time()
@@ -131,45 +162,27 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{case.name:7s} {label} {s / b:6.2f}x  {reduction(s, b):6.2f} %{ref}")
 
     first = cases[0].name
-    print("\nfloors:")
+    print(f"\ntargets on {first} (median; 'scaled': times the calibration ratio {scale:.2f})")
     for label, med in (("wall", medians), ("cpu", cpu_medians)):
-        b1, s1 = med.get((first, "bilayer")), med.get((first, "single"))
-        floors = [
-            (
-                f"{first} bi-layer median <= {BILAYER_FLOOR_S:g} s",
-                b1,
-                " s",
-                b1 is not None and b1 <= BILAYER_FLOOR_S,
-            ),
-            (
-                f"{first} single median <= {SINGLE_FLOOR_S:g} s",
-                s1,
-                " s",
-                s1 is not None and s1 <= SINGLE_FLOOR_S,
-            ),
-        ]
-        for case in cases:
-            b, s = med.get((case.name, "bilayer")), med.get((case.name, "single"))
-            red = None if (b is None or s is None) else reduction(s, b)
-            floors.append(
-                (
-                    f"{case.name} bi-layer >= {REDUCTION_FLOOR_PCT:g} % faster than single",
-                    red,
-                    " %",
-                    red is not None and red >= REDUCTION_FLOOR_PCT,
-                )
-            )
-        for text, value, unit, ok in floors:
-            shown = "no successful run" if value is None else f"{value:.3f}{unit}"
-            print(f"  {'PASS' if ok else 'FAIL'}  [{label:4s}] {text}: {shown}")
+        for method, target in TARGETS_S.items():
+            value = med.get((first, method))
+            if method not in args.methods:
+                continue
+            shown = "no successful run" if value is None else f"{value:.3f} s (scaled {value * scale:.3f} s)"
+            ok = value is not None and value <= target
+            print(f"  {'PASS' if ok else 'FAIL'}  [{label:4s}] {method} <= {target:g} s: {shown}")
 
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(
             json.dumps(
                 {
-                    f"{c}/{m}": {"wall_time_s": t, "cpu_time_s": cpu[(c, m)], "F": F[(c, m)]}
-                    for (c, m), t in times.items()
+                    "coal_us_per_config": coal_us,
+                    "reference_coal_us_per_config": REFERENCE_COAL_US,
+                    "runs": {
+                        f"{c}/{m}": {"wall_time_s": t, "cpu_time_s": cpu[(c, m)], "F": F[(c, m)]}
+                        for (c, m), t in times.items()
+                    },
                 },
                 indent=2,
             )
