@@ -431,8 +431,8 @@ def _frozen_pso(pso: Mapping[str, Any]) -> Mapping[str, PSOSettings]:
 
 
 def _paper_methods_search(**changes: Any) -> SearchSettings:
-    """The default search budget of the paper methods' refinements (``polish_search``, ``layer1_search``),
-    with ``changes``."""
+    """The default search budget of the bi-layer's refinement of layer 1 (``layer1_search``), with
+    ``changes``."""
     return SearchSettings(
         **{"max_constrained": 6, "constrained_per_basin": 3, "hops": 3, "pushes": 2, **changes}
     )
@@ -449,9 +449,13 @@ class PlannerConfig:
         refine: the joint-space refinement.
         certification: the certificate of a returned motion.
         viapoints: motions through via-points (method ``"viapoints"``).
-        polish_search: the budget of that refinement (fewer constrained refinements and hops than the
-            default method's ``search``: the paper's methods already spent time in their swarms); single's.
-        layer1_search: the bi-layer's (Eq. 11): ``polish_search``'s budget with ``settled_sweep`` False:
+        polish_search: the budget of single's refinement: by default the default method's (``search``'s).
+            Until session 12 it was smaller (6 refinements with the clearance per search, 3 per blocked
+            kinematic optimum, 3 hops, 2 pushes: the paper's methods already spent time in their swarms); on
+            scene D, a scene drawn at random, that left single at +4.3 % on 3 of 4 seeds, where the default
+            budget reaches the optimum on all four (the refinements with the clearance decide it).
+        layer1_search: the bi-layer's (Eq. 11): a smaller budget (6 refinements with the clearance per
+            search, 3 per blocked kinematic optimum, 3 hops, 2 pushes) with ``settled_sweep`` False:
             the pair sweep and hops run only where a rescreen round ended in another basin than the first
             round. On cases 1-2 and scenes A-B the sweep and the hops never changed f_b1 by more than
             0.005 % and cost 40-60 % of case 1's time. On scene C the searches whose first two rounds agree
@@ -478,7 +482,7 @@ class PlannerConfig:
     refine: RefineSettings = field(default_factory=RefineSettings)
     certification: CertificationSettings = field(default_factory=CertificationSettings)
     viapoints: ViaPointSettings = field(default_factory=ViaPointSettings)
-    polish_search: SearchSettings = field(default_factory=_paper_methods_search)
+    polish_search: SearchSettings = field(default_factory=SearchSettings)
     layer1_search: SearchSettings = field(default_factory=lambda: _paper_methods_search(settled_sweep=False))
     polish: bool = True
     layer1_from_eq8: bool = True
