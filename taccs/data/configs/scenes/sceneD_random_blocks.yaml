@@ -174,3 +174,14 @@ pso:
   layer1: {w: 0.8, phi: 0.15, n_particles: 15, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   layer2: {w: 1.2, phi: 0.15, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
   single: {w: 0.8, phi: 0.10, n_particles: 10, c1: 2.0, c2: 2.0, tol: 0.001, patience: 15, max_iter: 500}
+
+# DIFFICULTY (measured on this file; rerun the commands to check):
+# - The F optimum of case 1 (docs/results/best_known.json, case1, F = 9.661920) is infeasible here:
+#   `python scripts/scene_difficulty.py configs/scenes/sceneD_random_blocks.yaml --poses 0 --check-q
+#   docs/results/best_known.json:case1` prints clearance -48.07 mm (R15 inside X2).
+# - The scene has solutions and clearance decides its optimum: scripts/best_known.py reaches F = 10.054009
+#   (+4.1 % over case 1) on its own routes, and 10.053970 from the default method's plan (R22-O6 active at
+#   50.01 mm); docs/results/best_known.md, run 10.
+# - Random free straight motions: 100 of 33,344 random pose x IK-branch candidates (0.30 %; case 1: 1.46 %),
+#   `python scripts/scene_difficulty.py configs/scenes/sceneD_random_blocks.yaml --poses 1000 --seed 0`
+#   (docs/results/scenes/difficulty_sceneD_random_blocks.json).
