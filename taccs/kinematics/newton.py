@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from taccs.kinematics.screws import poe_fk, space_jacobian
+from taccs.kinematics.screws import poe_fk, poe_tables, space_jacobian
 
 __all__ = ["newton_to_pose"]
 
@@ -38,10 +38,11 @@ def newton_to_pose(
     screws, home = np.asarray(screws, dtype=float), np.asarray(home, dtype=float)
     T_goal = np.asarray(T_goal, dtype=float)
     q = np.array(q0, dtype=float)
+    tables = poe_tables(screws)
     for _ in range(steps):
-        twist = pin.log6(pin.SE3(T_goal @ np.linalg.inv(poe_fk(screws, home, q))))
+        twist = pin.log6(pin.SE3(T_goal @ np.linalg.inv(poe_fk(screws, home, q, tables))))
         error = np.concatenate([twist.angular, twist.linear])  # [w; v], the screws' order
         if np.abs(error).max() < 1e-15:
             break
-        q = q + np.linalg.lstsq(space_jacobian(screws, q), error, rcond=rcond)[0]
-    return q, float(np.abs(poe_fk(screws, home, q) - T_goal).max())
+        q = q + np.linalg.lstsq(space_jacobian(screws, q, tables), error, rcond=rcond)[0]
+    return q, float(np.abs(poe_fk(screws, home, q, tables) - T_goal).max())

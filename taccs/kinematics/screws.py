@@ -191,12 +191,13 @@ def poe_points(screws: ArrayLike, q: ArrayLike, points: ArrayLike) -> NDArray[np
     return points @ np.swapaxes(T[..., :3, :3], -1, -2) + T[..., None, :3, 3]
 
 
-def space_jacobian(screws: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
+def space_jacobian(screws: ArrayLike, q: ArrayLike, tables: PoeTables | None = None) -> NDArray[np.float64]:
     """Space Jacobian of the PoE map: column i is ``Ad(exp(xi_1 q_1) ... exp(xi_{i-1} q_{i-1})) xi_i``.
 
     Args:
         screws: space screw axes ``[w; v]``, shape (n, 6).
         q: joint angles [rad], shape (n,) or (N, n).
+        tables: ``poe_tables(screws)``, if the caller keeps them.
 
     Returns:
         shape (6, n) or (N, 6, n), rows in ``[w; v]`` order (Pinocchio's WORLD Jacobian has ``[v; w]``).
@@ -206,15 +207,16 @@ def space_jacobian(screws: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
     single = q.ndim == 1
     qb = np.atleast_2d(q)
     N, n = qb.shape
-    J = np.empty((N, 6, n))
-    T = np.broadcast_to(np.eye(4), (N, 4, 4))
-    for i in range(n):
-        R = T[:, :3, :3]
-        p = T[:, :3, 3]
-        w = R @ screws[i, :3]
-        J[:, :3, i] = w
-        J[:, 3:, i] = R @ screws[i, 3:] + cross(p, w)
-        T = T @ exp_twist(screws[i], qb[:, i])
+    E = exp_twists(poe_tables(screws) if tables is None else tables, qb)  # (N, n, 4, 4)
+    # The products of the exponentials before each joint, then every column at once.
+    before = np.empty((N, n, 4, 4))
+    before[:, 0] = np.eye(4)
+    for i in range(1, n):
+        np.matmul(before[:, i - 1], E[:, i - 1], out=before[:, i])
+    R, p = before[..., :3, :3], before[..., :3, 3]
+    w = np.einsum("bnij,nj->bni", R, screws[:, :3])
+    v = np.einsum("bnij,nj->bni", R, screws[:, 3:]) + cross(p, w)
+    J = np.concatenate([w, v], axis=-1).transpose(0, 2, 1)  # (N, 6, n)
     return J[0] if single else J
 
 
