@@ -200,7 +200,9 @@ def _summarise(
         if spec[1] == "bilayer" and fb1:
             item["fb1_median"], item["fb1_worst"] = statistics.median(fb1), max(fb1)
             item["fb1_best_known"] = ref.get("fb1")
-            gap = _gap(item["fb1_worst"], ref["fb1"]) if ref.get("fb1") == ref.get("fb1") else float("nan")
+            # No reference (a case without a best-known entry, or a NaN one): no gap.
+            ref_fb1 = ref.get("fb1", float("nan"))
+            gap = _gap(item["fb1_worst"], ref_fb1) if ref_fb1 == ref_fb1 else float("nan")
             item["fb1_gap_worst_pct"] = gap
             item["fb1_lowest_seen"] = lo["fb1"]
             item["fb1_gap_worst_vs_lowest_pct"] = _gap(item["fb1_worst"], lo["fb1"])
