@@ -415,6 +415,23 @@ def test_direct_where_an_obstacle_decides_the_optimum(method: str, seed: int) ->
         assert plan.iterations["screens"] >= 2
 
 
+def test_single_reaches_the_optimum_of_a_scene_drawn_at_random() -> None:
+    """Scene D (three random boxes on case 1): single's refinement, with the paper methods' former smaller
+    budget of refinements with the clearance, ended at F 10.4882 (+4.3 %) on this seed; with the default
+    method's budget it reaches the best known, whose clearance is active."""
+    import taccs.planning.api as api
+    from taccs.case import load_case
+
+    case = load_case("sceneD_random_blocks")
+    assert case.planner_config.polish_search == case.planner_config.search  # the default's budget
+    plan = api.plan(case, method="single", seed=0)
+    _independent_check(case, plan)
+    reference = _best_known("sceneD_random_blocks") or 10.054
+    assert plan.F <= reference * (1 + DIRECT_RTOL)
+    assert plan.F > (_best_known("case1") or 9.662)  # the random boxes block case 1's optimum
+    assert case.clearance_threshold <= plan.min_clearance_exact <= case.clearance_threshold + 0.005
+
+
 def test_constrained_starts_clear_first_and_skip_repeats() -> None:
     """A blocked optimum's constrained refinements: the clear starts by value, then the colliding ones by
     value; a start given twice (a seeded swarm's personal best equal to a screened start) is refined once."""
