@@ -8,11 +8,11 @@ Path), then the single / bi-layer ratio beside the paper's Table 3 (information:
 refines its layer 1 to the Eq. 11 optimum and is not faster than single), and the time targets of the
 planner-core issue on the first case: default <= 0.5 s, single <= 1 s, bi-layer <= 0.3 s (median).
 
-The machine is calibrated first: the median time of Coal's bare ``pin.computeDistances`` loop over case 1's
-196 robot-obstacle pairs at 200 random configurations, beside :data:`REFERENCE_COAL_US` (the machine the
-README's times were measured on). The medians scaled by that ratio are printed beside the targets as an
-estimate of what the reference machine would take (C++ speed is a fair but not an exact proxy: the planner is
-mostly Python).
+The machine is calibrated first: Coal's bare ``pin.computeDistances`` loop over case 1's 196 robot-obstacle
+pairs, measured as ``scripts/bench_distance.py`` does (its planner-like configurations, the least of five
+rounds), beside :data:`REFERENCE_COAL_US` (the machine the README's times were measured on). The medians
+scaled by that ratio are printed beside the targets as an estimate of what the reference machine would take
+(C++ speed is a fair but not an exact proxy: the planner is mostly Python).
 
 Each target prints PASS or FAIL for wall and for CPU time; the exit code is 0 regardless (a benchmark, not a
 test). OpenBLAS may start threads that spin on small products; ``OPENBLAS_NUM_THREADS=1`` in the environment
@@ -46,24 +46,26 @@ TARGETS_S = {"direct": 0.5, "single": 1.0, "bilayer": 0.3}
 REFERENCE_COAL_US = 99.5
 
 
-def _coal_us_per_config(n: int = 200, repeat: int = 5) -> float:
-    """Median over ``repeat`` rounds of Coal's bare distance loop on case 1 [us per configuration]."""
+def _coal_us_per_config(repeat: int = 5) -> float:
+    """Coal's bare loop on case 1's 196 pairs, as ``scripts/bench_distance.py`` measures it (its 300
+    planner-like configurations, the least of ``repeat`` rounds) [us per configuration]: comparable with
+    :data:`REFERENCE_COAL_US`."""
     import numpy as np
     import pinocchio as pin
+    from bench_distance import best_time, planner_configs  # the same measurement, not a copy of it
 
     from taccs.collision.reference import reference_model
 
     case = load_case(_REPO / "configs" / "case1.yaml")
     ref = reference_model(case)
-    q = np.random.default_rng(0).uniform(case.joint_lower, case.joint_upper, (n, 12))
+    q = planner_configs(case, np.random.default_rng(0), 300)
     model, data, geom, gdata = ref.model, ref.data, ref._obs_geom, ref._obs_gdata
-    rounds = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+
+    def loop() -> None:
         for row in q:
             pin.computeDistances(model, data, geom, gdata, row)
-        rounds.append((time.perf_counter() - t0) / n * 1e6)
-    return statistics.median(rounds)
+
+    return best_time(loop, repeat) / len(q) * 1e6
 
 
 def _plan(case: Any, method: str, seed: int) -> Any:
