@@ -3,8 +3,9 @@
 # scene 3, random2027_3), not designed by hand.
 # WHAT IT TESTS: a basin that few starts reach. At the best known (F 10.4313) the motion's clearance is not
 # active (62.8 mm), but the screens' starts mostly refine to other optima: about half the rounds of the
-# search miss it, and the next basin is 2.0 % above it (10.6440, where the independent search ended). Session 12: the default reached the best known on seeds 0-3,
-# single on 3 of seeds 0-5 (its two rescreen rounds agreed on 10.6440 on the others).
+# search miss it, and the next basin is 2.0 % above it (10.6440, where the independent search ended).
+# Session 12, 10 seeds: the default reached the best known on 6, single on 7; on the others their first two
+# rounds agreed on 10.6440 (docs/results/README.md).
 # HOW ITS DIFFICULTY WAS SHOWN: see the DIFFICULTY block at the end of this file.
 # All numbers in mm and deg, converted to SI by taccs.load_case. Everything else is case 2's (configs/case2.yaml).
 name: sceneE_random_blocks_side
