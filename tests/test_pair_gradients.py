@@ -37,6 +37,30 @@ def ws() -> Workspace:
 
 @settings(max_examples=10, deadline=None)
 @given(st.integers(0, 2**32 - 1))
+def test_evaluate_rows_is_evaluate_gathered(ws: Workspace, seed: int) -> None:
+    """The refinement's rows in any order (configurations repeated, pairs interleaved) are what ``evaluate``
+    gives at ``select[config, pair]``, put back in the caller's order; shapes (R,) and (R, 12)."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (5, 12))
+    select = rng.random((5, len(ws.pairs))) < 0.2
+    config, pair = np.nonzero(select)
+    order = rng.permutation(config.size)
+    config, pair = config[order], pair[order]
+    d, g = ws.pairs.evaluate(q, select)
+    d_rows, g_rows = ws.pairs.evaluate_rows(q, config, pair)
+    assert d_rows.shape == (config.size,) and g_rows.shape == (config.size, 12)
+    apart = d[config, pair] > 0.0
+    np.testing.assert_allclose(d_rows[apart], d[config, pair][apart], atol=SAME_ATOL)
+    np.testing.assert_allclose(d_rows, d[config, pair], atol=DEPTH_ATOL)
+    # Where the closest points are not unique (parallel faces), Coal's state from the queries before picks
+    # one of them: the gradients agree to the finite differences' tolerance, not to the bit.
+    np.testing.assert_allclose(g_rows[apart], g[config, pair][apart], atol=GRADIENT_ATOL)
+    empty_d, empty_g = ws.pairs.evaluate_rows(q, [], [])
+    assert empty_d.shape == (0,) and empty_g.shape == (0, 12)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 2**32 - 1))
 def test_pair_distances_match_the_reference_and_finite_differences(ws: Workspace, seed: int) -> None:
     rng = np.random.default_rng(seed)
     q = rng.uniform(-np.pi, np.pi, (6, 12))
