@@ -37,7 +37,7 @@ from taccs.kinematics.ik import (
 from taccs.kinematics.screws import (
     PoeTables,
     check_transform,
-    exp_twists,
+    exp_products,
     poe_fk,
     poe_tables,
     twist_from_pinocchio,
@@ -458,13 +458,7 @@ class Robot:
         q = np.atleast_2d(np.asarray(q12, dtype=float))
         if q.ndim != 2 or q.shape[1] != 12:
             raise ValueError(f"q12 must have shape (N, 12) or (12,), got {np.shape(q12)}")
-        E = exp_twists(self._poe_tables, q)  # (N, 12, 4, 4)
-        n = q.shape[0]
-        T = np.empty((n, 13, 4, 4))
-        T[:, 0] = np.eye(4)
-        T[:, 1] = E[:, 0]
-        for k in range(1, 12):
-            np.matmul(T[:, k], E[:, k], out=T[:, k + 1])
+        T = exp_products(self._poe_tables, q)  # (N, 13, 4, 4)
         return T[:, :, :3, :3], T[:, :, :3, 3]
 
     def __repr__(self) -> str:

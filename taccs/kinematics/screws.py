@@ -63,25 +63,6 @@ def revolute_screw(axis: ArrayLike, point: ArrayLike) -> NDArray[np.float64]:
     return np.concatenate([w, np.cross(q, w)])
 
 
-def exp_rotation(w: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
-    """Rodrigues' formula ``exp(w^ theta) = I + w^ sin(theta) + w^2 (1 - cos(theta))`` (below Eq. 4).
-
-    Args:
-        w: unit axis, shape (3,), or axes (n, 3).
-        theta: angle(s) [rad], any shape ``B`` (with axes (n, 3): broadcast against (n,), e.g. (N, n)).
-
-    Returns:
-        shape ``B + (3, 3)`` (the broadcast shape of ``theta`` and the axes' leading shape, then (3, 3)).
-    """
-    w = np.asarray(w, dtype=float)
-    theta = np.asarray(theta, dtype=float)
-    W = skew(w)
-    W2 = W @ W
-    s = np.sin(theta)[..., None, None]
-    c = np.cos(theta)[..., None, None]
-    return np.eye(3) + s * W + (1.0 - c) * W2
-
-
 def exp_twist(screw: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
     """Exponential of a revolute twist, Eq. 4.
 
@@ -92,23 +73,15 @@ def exp_twist(screw: ArrayLike, theta: ArrayLike) -> NDArray[np.float64]:
         theta: joint angle(s) [rad], any shape ``B`` (with screws (n, 6): broadcast against (n,)).
 
     Returns:
-        homogeneous transform(s), shape ``B + (4, 4)`` (broadcast as in :func:`exp_rotation`).
+        homogeneous transform(s), shape ``B + (4, 4)`` (with screws (n, 6): the broadcast shape of ``theta``
+        and (n,), then (4, 4)).
     """
     screw = np.asarray(screw, dtype=float)
-    w, v = screw[..., :3], screw[..., 3:]
     theta = np.asarray(theta, dtype=float)
-    R = exp_rotation(w, theta)
-    wxv = cross(w, v)
-    p = (
-        wxv
-        - np.einsum("...ij,...j->...i", R, wxv)
-        + theta[..., None] * (w * np.sum(w * v, axis=-1)[..., None])
-    )
-    out = np.zeros(R.shape[:-2] + (4, 4))
-    out[..., :3, :3] = R
-    out[..., :3, 3] = p
-    out[..., 3, 3] = 1.0
-    return out
+    tables = poe_tables(screw.reshape(-1, 6))
+    if screw.ndim == 1:
+        return exp_twists(tables, theta[..., None])[..., 0, :, :]
+    return exp_twists(tables, np.broadcast_to(theta, np.broadcast_shapes(theta.shape, screw.shape[:1])))
 
 
 class PoeTables(NamedTuple):
@@ -131,15 +104,30 @@ def poe_tables(screws: ArrayLike) -> PoeTables:
 
 
 def exp_twists(tables: PoeTables, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Every joint's exponential ``exp(xi_i q_i)`` (Eq. 4) for angles q (N, n) [rad]: shape (N, n, 4, 4)."""
+    """Every joint's exponential ``exp(xi_i q_i)`` (Eq. 4) for angles q (..., n) [rad]: shape
+    (..., n, 4, 4)."""
     s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
-    rot = np.eye(3) + s * tables.W + (1.0 - c) * tables.W2  # Rodrigues
+    # Rodrigues (below Eq. 4): exp(w^ q) = I + w^ sin(q) + w^2 (1 - cos(q)).
+    rot = np.eye(3) + s * tables.W + (1.0 - c) * tables.W2
     out = np.zeros(q.shape + (4, 4))
     out[..., :3, :3] = rot
     # (I - R) (w x v) + q w w^T v
     out[..., :3, 3] = tables.wxv - (rot @ tables.wxv[:, :, None])[..., 0] + q[..., None] * tables.wwv
     out[..., 3, 3] = 1.0
     return out
+
+
+def exp_products(tables: PoeTables, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The products ``exp(xi_1 q_1) ... exp(xi_k q_k)`` for ``k = 0..n`` (the identity first) for angles
+    q (N, n) [rad]: shape (N, n + 1, 4, 4). Forward kinematics, the space Jacobian and
+    :meth:`taccs.kinematics.robot.Robot.joint_transforms` all walk this chain."""
+    E = exp_twists(tables, q)
+    T = np.empty((q.shape[0], q.shape[1] + 1, 4, 4))
+    T[:, 0] = np.eye(4)
+    T[:, 1] = E[:, 0]
+    for k in range(1, q.shape[1]):
+        np.matmul(T[:, k], E[:, k], out=T[:, k + 1])
+    return T
 
 
 def poe_fk(
@@ -164,12 +152,7 @@ def poe_fk(
     n = tables.W.shape[0]
     if qb.shape[-1] != n:
         raise ValueError(f"q has {qb.shape[-1]} joints per row, the screws describe {n}")
-    # Every joint's exponential in one call, then the chain.
-    E = exp_twists(tables, qb)  # (N, n, 4, 4)
-    T = E[:, 0]
-    for i in range(1, n):
-        T = T @ E[:, i]
-    T = T @ home
+    T = exp_products(tables, qb)[:, -1] @ home
     return T[0] if single else T
 
 
@@ -206,13 +189,9 @@ def space_jacobian(screws: ArrayLike, q: ArrayLike, tables: PoeTables | None = N
     q = np.asarray(q, dtype=float)
     single = q.ndim == 1
     qb = np.atleast_2d(q)
-    N, n = qb.shape
-    E = exp_twists(poe_tables(screws) if tables is None else tables, qb)  # (N, n, 4, 4)
+    n = qb.shape[1]
     # The products of the exponentials before each joint, then every column at once.
-    before = np.empty((N, n, 4, 4))
-    before[:, 0] = np.eye(4)
-    for i in range(1, n):
-        np.matmul(before[:, i - 1], E[:, i - 1], out=before[:, i])
+    before = exp_products(poe_tables(screws) if tables is None else tables, qb)[:, :n]
     R, p = before[..., :3, :3], before[..., :3, 3]
     w = np.einsum("bnij,nj->bni", R, screws[:, :3])
     v = np.einsum("bnij,nj->bni", R, screws[:, 3:]) + cross(p, w)
