@@ -167,9 +167,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\ntargets on {first} (median; 'scaled': times the calibration ratio {scale:.2f})")
     for label, med in (("wall", medians), ("cpu", cpu_medians)):
         for method, target in TARGETS_S.items():
-            value = med.get((first, method))
             if method not in args.methods:
                 continue
+            value = med.get((first, method))
             shown = "no successful run" if value is None else f"{value:.3f} s (scaled {value * scale:.3f} s)"
             ok = value is not None and value <= target
             print(f"  {'PASS' if ok else 'FAIL'}  [{label:4s}] {method} <= {target:g} s: {shown}")
